@@ -315,12 +315,12 @@ def summarise(results: dict, wall: float, jobs: int) -> dict[str, Any]:
 def seed_spread(spread: dict[tuple[str, str, str, int], dict]) -> dict[str, Any]:
     """Per spread variant and condition, over :data:`SPREAD_SEEDS`: opt-fuzzy's peak
     reduction against the worse other method, whether opt-fuzzy has the lowest peak and
-    RMS, and (standard) the estimator's error at the three largest extrema."""
+    RMS, and the estimator's error at the three largest extrema and by CLI.md's measure."""
     out: dict[str, Any] = {}
     for vn in SPREAD_VARIANTS:
         out[vn] = {}
         for cond in CONDITIONS:
-            red, lowest_peak, lowest_rms, est3, air = [], [], [], [], []
+            red, lowest_peak, lowest_rms, est3, est_cli, air = [], [], [], [], [], []
             for sd in SPREAD_SEEDS:
                 m = {k: spread[(vn, cond, k, sd)] for k in METHODS}
                 pk = {k: m[k]["peak_nlg_force_N"] for k in METHODS}
@@ -329,12 +329,14 @@ def seed_spread(spread: dict[tuple[str, str, str, int], dict]) -> dict[str, Any]
                 lowest_peak.append(pk["opt-fuzzy"] < min(pk["avg-pi"], pk["avg-fuzzy"]))
                 lowest_rms.append(rms["opt-fuzzy"] < min(rms["avg-pi"], rms["avg-fuzzy"]))
                 est3.append(m["opt-fuzzy"].get("est_largest_extrema_error_pct", math.nan))
+                est_cli.append(m["opt-fuzzy"].get("est_peak_force_error_pct", math.nan))
                 air.append(m["opt-fuzzy"].get("tug_rear_airborne_pct", math.nan))
             out[vn][cond] = {"seeds": list(SPREAD_SEEDS), "reduction_pct": red,
                              "reduction_median_pct": float(np.median(red)),
                              "opt_lowest_peak": lowest_peak, "opt_lowest_rms": lowest_rms,
                              "est_largest_extrema_error_pct": est3,
                              "est_largest_extrema_error_median_pct": float(np.median(est3)),
+                             "est_peak_force_error_pct": est_cli,
                              "opt_tug_rear_airborne_pct": air}
     return out
 
@@ -344,15 +346,17 @@ def _spread_markdown(sp: dict[str, Any]) -> list[str]:
          "Every seed is another runway profile of the same class and another noise sequence. "
          "Reduction: opt-fuzzy's peak against the worse of the other two methods (target ≥ 50 %).", "",
          "| variant | condition | reduction per seed (%) | median | opt-fuzzy lowest peak / RMS | "
-         "estimator error at the 3 largest extrema (%) | tug rear wheel airborne, opt-fuzzy (%) |",
-         "|---|---|---|---|---|---|---|"]
+         "estimator error at the 3 largest extrema (%) | estimator error, CLI.md's measure (%) | "
+         "tug rear wheel airborne, opt-fuzzy (%) |",
+         "|---|---|---|---|---|---|---|---|"]
     for vn, conds in sp.items():
         for cond, r in conds.items():
             red = ", ".join(f"{x:.0f}" for x in r["reduction_pct"])
             low = f"{sum(r['opt_lowest_peak'])}/{len(r['seeds'])} / {sum(r['opt_lowest_rms'])}/{len(r['seeds'])}"
             est = ", ".join(f"{x:.1f}" for x in r["est_largest_extrema_error_pct"])
+            cli = ", ".join(f"{x:.1f}" for x in r["est_peak_force_error_pct"])
             air = ", ".join(f"{x:.0f}" for x in r["opt_tug_rear_airborne_pct"])
-            L.append(f"| {vn} | {cond} | {red} | {r['reduction_median_pct']:.0f} | {low} | {est} | {air} |")
+            L.append(f"| {vn} | {cond} | {red} | {r['reduction_median_pct']:.0f} | {low} | {est} | {cli} | {air} |")
     return L + [""]
 
 
@@ -480,10 +484,13 @@ in the project README ("Modelling decisions").
   three largest extrema of the standard case is {e_min:.1f}-{e_max:.1f} % over {n} seeds
   (paper 1.2-2.7 %), with a consumer part (290 µg/√Hz, variant
   `paper-model+consumer-accelerometer`) {e_cons:.1f} % at seed {seed}. CLI.md's measure over
-  every extremum above 10 % of the peak reads {e_cli:.1f} %: its smallest extrema are 1-2 kN,
-  where the estimator's {e_abs:.0f} N at the extrema (the accelerometer's and the
-  wheel-speed sensors' noise) is a larger share. With the Ft feedback the extrema are
-  smaller again, so the same absolute error is a larger percentage."""
+  every extremum above 10 % of the peak reads {e_cli:.1f} % at seed {seed} and
+  {cli_min:.1f}-{cli_max:.1f} % over the {n} seeds: its smallest extrema are 1-2 kN, where the
+  estimator's {e_abs:.0f} N at the extrema is a larger share, and which extrema there are
+  changes with every seed. That error is mostly the accelerometer's and the wheel-speed
+  sensors' noise; the rest, without noise, is the estimator's 10 ms step and falls in
+  proportion to it (tests/test_estimator.py). With the Ft feedback the extrema are smaller
+  again, so the same absolute error is a larger percentage."""
 
 
 def _explanations(summary: dict) -> str:
@@ -523,4 +530,6 @@ def _explanations(summary: dict) -> str:
         c_fb_max=max(fb["reduction_pct"]), c_fb_med=fb["reduction_median_pct"],
         e_min=min(est), e_max=max(est),
         e_cons=case("paper-model+consumer-accelerometer")["est_largest_extrema_error_pct"],
-        e_cli=head["est_peak_force_error_pct"], e_abs=head["est_extrema_abs_error_N"])
+        e_cli=head["est_peak_force_error_pct"], e_abs=head["est_extrema_abs_error_N"],
+        cli_min=min(sp["paper-model"]["standard"]["est_peak_force_error_pct"]),
+        cli_max=max(sp["paper-model"]["standard"]["est_peak_force_error_pct"]))
