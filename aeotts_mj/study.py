@@ -498,6 +498,7 @@ def _explanations(summary: dict) -> str:
     sp = summary["seed_spread"]
     pub, fb = sp["paper-model"]["class-c"], sp["paper-model+ft-feedback"]["class-c"]
     est = sp["paper-model"]["standard"]["est_largest_extrema_error_pct"]
+    cli = sp["paper-model"]["standard"]["est_peak_force_error_pct"]
 
     def case(variant):
         return next(c for c in summary["cases"] if c["variant"] == variant and c["condition"] == "standard"
@@ -531,5 +532,4 @@ def _explanations(summary: dict) -> str:
         e_min=min(est), e_max=max(est),
         e_cons=case("paper-model+consumer-accelerometer")["est_largest_extrema_error_pct"],
         e_cli=head["est_peak_force_error_pct"], e_abs=head["est_extrema_abs_error_N"],
-        cli_min=min(sp["paper-model"]["standard"]["est_peak_force_error_pct"]),
-        cli_max=max(sp["paper-model"]["standard"]["est_peak_force_error_pct"]))
+        cli_min=min(cli), cli_max=max(cli))

@@ -344,8 +344,7 @@ def test_estimator_rate_below_the_control_rate_runs_every_kth_call(paper):
     assert m["est_force_rmse_N"] < 600.0
 
 
-
-def test_noise_free_error_shrinks_with_the_estimator_step(paper):
+def test_noise_free_error_shrinks_with_the_estimator_step():
     """With both sensors noise-free, what is left of the force error is the estimator's
     model of the plant. Run at T = 10 and 2 ms (control and estimator together, tug not
     braking so that the trajectory is the same), it must shrink with T: an error of the
@@ -354,18 +353,22 @@ def test_noise_free_error_shrinks_with_the_estimator_step(paper):
     through the window over one step (the clamp's K·ℓ·θ̇1 in Eqs. 4-6) are of first order
     in T by construction and not caught here. Measured (paper-model, seed 1): 65 N and
     20 N, ratio 0.31 against 0.2 for an error of first order in T; the bound 0.5 sits
-    between the two cases. In a braked run this floor is 30 N at 10 ms (3.6 % by CLI.md's
-    measure), 16 N at 5 ms and 8 N at 2 ms (README, Results)."""
+    between the two cases. The bound of 100 N at 10 ms is the measured 65 N with half
+    again for margin, six times below the planted mass error. In a braked run this floor
+    is 30 N at 10 ms (3.6 % by CLI.md's measure), 16 N at 5 ms and 8 N at 2 ms (README,
+    Results)."""
+    base = P.preset("paper-model")
     clean = {"accel_noise_density": 0.0, "wheel_speed_noise_std": 0.0}
     rmse = {}
     for substeps in (10, 2):
-        p = P.apply_overrides(P.preset("paper-model"), {
+        p = P.apply_overrides(base, {
             "sensors": clean, "sim": {"control_substeps": substeps},
-            "estimator": {"rate": 1.0 / (substeps * paper.sim.timestep)}})
+            "estimator": {"rate": 1.0 / (substeps * base.sim.timestep)}})
         r, _ = run_case(p, "standard")
         rmse[substeps] = r.metrics()["est_force_rmse_N"]
-    assert rmse[10] < 100.0
+    assert rmse[10] < 100.0, rmse
     assert rmse[2] / rmse[10] < 0.5, rmse
+
 
 # ------------------------------------------------------------ determinism
 def test_same_seed_gives_identical_estimates(paper):
