@@ -151,7 +151,8 @@ def cmd_reproduce(args) -> int:
     summary = reproduce(params, out, jobs=args.jobs or 0, seed=args.seed, record=not args.no_recordings,
                         progress=not args.quiet)
     obj = {"out": summary["out"], "wall_time_s": summary["wall_time_s"], "jobs": summary["jobs"],
-           "claims": summary["claims"], "tables": summary["tables"], "seed_spread": summary["seed_spread"]}
+           "claims": summary["claims"], "tables": summary["tables"], "seed_spread": summary["seed_spread"],
+           "estimator_requirement": summary["estimator_requirement"]}
     if args.json:
         _emit(obj, True, _kv_text)
     else:

@@ -6,6 +6,12 @@ Tables 3 and 4 beside the paper's, the paper's claims checked, the modelling dec
 ``fig8_standard.png``, ``fig9_nlg_force.png``, ``fig10_distance.png``, one CSV and one
 Rerun recording per case.
 
+Beyond the tables (seed 1), two sets of metrics-only cases: the seed spread (the
+paper's-model variants over :data:`SPREAD_SEEDS`, the claims on other runways and noise)
+and the estimator-requirement grid (:func:`requirement_variants`: the standard case's
+estimator error, CLI.md's measure, against the control and estimator rate and the
+sensor-noise level), which measures what it would take to meet the 2.7 % on every seed.
+
 Everything is written into a sibling folder ``<out>.partial-<pid>`` first and renamed
 to ``out`` at the very end, so an interrupted study leaves no folder that looks
 complete; an existing ``out`` is never overwritten (the caller picks another name).
@@ -122,6 +128,48 @@ SPREAD_VARIANTS = ("paper-model", "paper-model+ft-feedback")
 """The variants run over :data:`SPREAD_SEEDS` (the three methods in every condition)."""
 
 
+REQUIREMENT_VARIANTS = ("paper-model", "consistent")
+"""Variants of the estimator-requirement grid: the headline, and ``consistent``, which is
+the default ``paper`` preset itself (Table 1's split with the Ft feedback, what ``aeotts
+run`` runs; tests/test_study.py checks the identity)."""
+REQUIREMENT_NOISE_SCALES = (1.0, 0.3, 0.1, 0.03, 0.0)
+"""Factors on both sensor-noise levels of the base parameter set
+(``SensorParams.accel_noise_density`` and ``wheel_speed_noise_std`` together): from the
+chosen low-noise parts down to a thirtieth of them (navigation-grade accelerometers are
+about a tenth of 75 µg/√Hz) and no noise at all."""
+REQUIREMENT_RATE_FACTORS = (1, 2)
+"""Factors on the control and estimator rates of the base parameter set (100 Hz: the
+issue's minimum, and 200 Hz, a usual rate of a brake controller); the control period is
+``sim.control_substeps // factor`` physics steps, so a factor that does not divide the
+base's substeps is left out."""
+
+
+def requirement_variants(params: Params) -> list[tuple[Variant, str, float, float]]:
+    """The cases of the estimator-requirement grid (standard, opt-fuzzy, every seed of
+    :data:`SPREAD_SEEDS`): ``(variant, base variant name, rate [Hz], noise scale)``, each
+    variant one of :data:`REQUIREMENT_VARIANTS` with the sensor noise scaled by one of
+    :data:`REQUIREMENT_NOISE_SCALES` and the rates multiplied by one of
+    :data:`REQUIREMENT_RATE_FACTORS`. Everything else is the base variant's."""
+    by_name = {v.name: v for v in VARIANTS}
+    sens, n = params.sensors, params.sim.control_substeps
+    out = []
+    for vn in REQUIREMENT_VARIANTS:
+        for f in REQUIREMENT_RATE_FACTORS:
+            if n % f:
+                continue
+            rate = params.estimator.rate * f
+            for s in REQUIREMENT_NOISE_SCALES:
+                over = {g: dict(fields) for g, fields in by_name[vn].overrides.items()}
+                over.setdefault("sensors", {}).update(accel_noise_density=sens.accel_noise_density * s,
+                                                      wheel_speed_noise_std=sens.wheel_speed_noise_std * s)
+                over.setdefault("sim", {})["control_substeps"] = n // f
+                over.setdefault("estimator", {})["rate"] = rate
+                name = f"{vn}@{rate:g}Hz,noise×{s:g}"
+                out.append((Variant(name, over, f"{vn} at {rate:g} Hz with {s:g} × the sensor noise"),
+                            vn, rate, s))
+    return out
+
+
 class StudyError(ValueError):
     """A user mistake about the study's output folder."""
 
@@ -200,10 +248,17 @@ def reproduce(params: Params, out: Path, jobs: int = 0, seed: int = 1, record: b
     by_name = {v.name: v for v in VARIANTS}
     tasks += [(params, by_name[vn], c, k, sd, None, False) for vn in SPREAD_VARIANTS for c in CONDITIONS
               for k in METHODS for sd in SPREAD_SEEDS if sd != seed]
+    req = {v.name: (vn, rate, s) for v, vn, rate, s in requirement_variants(params)}
+    tasks += [(params, v, "standard", "opt-fuzzy", sd, None, False) for v, *_ in requirement_variants(params)
+              for sd in SPREAD_SEEDS]
     results: dict[tuple[str, str, str], CaseResult] = {}
     spread: dict[tuple[str, str, str, int], dict] = {}
+    requirement: dict[tuple[str, float, float, int], dict] = {}
 
     def collect(r: CaseResult) -> None:
+        if r.variant in req:
+            requirement[req[r.variant] + (int(r.metrics["seed"]),)] = r.metrics
+            return
         if int(r.metrics["seed"]) == seed:
             results[(r.variant, r.condition, r.controller)] = r
         if r.variant in SPREAD_VARIANTS and r.controller in METHODS:
@@ -237,6 +292,7 @@ def reproduce(params: Params, out: Path, jobs: int = 0, seed: int = 1, record: b
     wall = time.perf_counter() - t0
     summary = summarise(results, wall, jobs)
     summary["seed_spread"] = seed_spread(spread)
+    summary["estimator_requirement"] = estimator_requirement(requirement, params)
     summary["seed"] = seed
     from .presets import compare, compare_markdown
     summary["preset_comparison_md"] = compare_markdown(compare())
@@ -341,6 +397,68 @@ def seed_spread(spread: dict[tuple[str, str, str, int], dict]) -> dict[str, Any]
     return out
 
 
+def estimator_requirement(requirement: dict[tuple[str, float, float, int], dict], params: Params) -> dict[str, Any]:
+    """CLI.md's ``est_peak_force_error_pct`` (standard, opt-fuzzy) over :data:`SPREAD_SEEDS`
+    per requirement variant, rate and noise scale (``requirement[(variant, rate, scale,
+    seed)]`` the case metrics), with the absolute error at the extrema; per variant and rate
+    the largest noise scale at which every seed meets :data:`PAPER_EST_ERROR_PCT` (None if
+    none does); and the noise levels of ``params`` that the scales multiply."""
+    cells = sorted({k[:3] for k in requirement}, key=lambda k: (REQUIREMENT_VARIANTS.index(k[0]), k[1], -k[2]))
+    rows, meets = [], {}
+    for vn, rate, s in cells:
+        ms = [requirement[(vn, rate, s, sd)] for sd in SPREAD_SEEDS]
+        err = [m.get("est_peak_force_error_pct", math.nan) for m in ms]
+        rows.append({"variant": vn, "rate_hz": rate, "noise_scale": s, "seeds": list(SPREAD_SEEDS),
+                     "est_peak_force_error_pct": err, "max_pct": max(err),
+                     "est_extrema_abs_error_N": [m.get("est_extrema_abs_error_N", math.nan) for m in ms],
+                     "peak_nlg_force_N": [m["peak_nlg_force_N"] for m in ms]})
+        key = f"{vn}@{rate:g}Hz"
+        meets.setdefault(key, None)
+        if max(err) <= PAPER_EST_ERROR_PCT and (meets[key] is None or s > meets[key]):
+            meets[key] = s
+    return {"target_pct": PAPER_EST_ERROR_PCT, "noise_scales": list(REQUIREMENT_NOISE_SCALES), "rows": rows,
+            "largest_noise_scale_meeting_target": meets,
+            "accel_noise_density": params.sensors.accel_noise_density,
+            "wheel_speed_noise_std": params.sensors.wheel_speed_noise_std}
+
+
+def _requirement_markdown(req: dict[str, Any]) -> list[str]:
+    scales = req["noise_scales"]
+    L = ["## What CLI.md's 2.7 % takes: estimator rate and sensor noise", "",
+         "CLI.md's `est_peak_force_error_pct` (every extremum above 10 % of the peak), standard, opt-fuzzy, "
+         "worst of seeds " + ", ".join(map(str, SPREAD_SEEDS)) + " (median in brackets), in %. "
+         f"Noise × 1 is the chosen sensors ({req['accel_noise_density'] / G * 1e6:.0f} µg/√Hz accelerometers, "
+         f"{req['wheel_speed_noise_std']:g} rad/s wheel speeds); both are scaled together. The control loop runs "
+         "at the estimator's rate. **Bold**: every seed within 2.7 %.", "",
+         "| variant | rate | " + " | ".join(f"noise × {s:g}" for s in scales) + " |",
+         "|---|---|" + "---|" * len(scales)]
+    by = {(r["variant"], r["rate_hz"], r["noise_scale"]): r for r in req["rows"]}
+    for vn, rate in dict.fromkeys((r["variant"], r["rate_hz"]) for r in req["rows"]):
+        cells = []
+        for s in scales:
+            r = by.get((vn, rate, s))
+            if r is None:
+                cells.append("–")
+                continue
+            c = f"{r['max_pct']:.1f} ({float(np.median(r['est_peak_force_error_pct'])):.1f})"
+            cells.append(f"**{c}**" if r["max_pct"] <= req["target_pct"] else c)
+        L.append(f"| {vn} | {rate:g} Hz | " + " | ".join(cells) + " |")
+    L.append("")
+    for key, s in req["largest_noise_scale_meeting_target"].items():
+        vn, rate = key.split("@")
+        L.append(f"* {vn} at {rate[:-2]} Hz: " + _meets_phrase(s) + ".")
+    return L + [""]
+
+
+def _meets_phrase(scale: float | None) -> str:
+    """How much sensor noise still meets the estimator target on every seed, in words."""
+    if scale is None:
+        return "not met on every seed at any noise level, not even without noise"
+    if scale == 0:
+        return "met on every seed only without sensor noise"
+    return f"met on every seed up to {scale:g} × the chosen sensor noise"
+
+
 def _spread_markdown(sp: dict[str, Any]) -> list[str]:
     L = ["## Over runways and sensor noise: seeds " + ", ".join(map(str, SPREAD_SEEDS)), "",
          "Every seed is another runway profile of the same class and another noise sequence. "
@@ -426,6 +544,8 @@ def report_markdown(summary: dict) -> str:
     L += [""]
     if summary.get("seed_spread"):
         L += _spread_markdown(summary["seed_spread"])
+    if summary.get("estimator_requirement"):
+        L += _requirement_markdown(summary["estimator_requirement"])
     L += ["## Why our numbers differ", "", _explanations(summary) if summary.get("seed_spread") else "", ""]
     if summary.get("preset_comparison_md"):
         L += [summary["preset_comparison_md"], ""]
@@ -485,12 +605,15 @@ in the project README ("Modelling decisions").
   (paper 1.2-2.7 %), with a consumer part (290 µg/√Hz, variant
   `paper-model+consumer-accelerometer`) {e_cons:.1f} % at seed {seed}. CLI.md's measure over
   every extremum above 10 % of the peak reads {e_cli:.1f} % at seed {seed} and
-  {cli_min:.1f}-{cli_max:.1f} % over the {n} seeds: its smallest extrema are 1-2 kN, where the
-  estimator's {e_abs:.0f} N at the extrema is a larger share, and which extrema there are
-  changes with every seed. That error is mostly the accelerometer's and the wheel-speed
-  sensors' noise; the rest, without noise, is the estimator's 10 ms step and falls in
-  proportion to it (tests/test_estimator.py). With the Ft feedback the extrema are smaller
-  again, so the same absolute error is a larger percentage."""
+  {cli_min:.1f}-{cli_max:.1f} % over the {n} seeds: it scores extrema down to 10 % of the peak
+  ({thr:.1f} kN here), where the estimator's {e_abs:.0f} N at the extrema is a larger share,
+  and which extrema there are changes with every seed. The rate-and-noise table above
+  measures what the 2.7 % takes. At {rate1:g} Hz, the default rate, the paper's model:
+  {m1_pm} (without noise the estimator's step alone leaves {floor1:.1f} %; that part falls in
+  proportion to the step, tests/test_estimator.py); the default preset: {m1_c}. At
+  {rate2:g} Hz, the paper's model: {m2_pm}; the default preset: {m2_c}. The default preset's
+  Ft feedback makes the extrema smaller again, so the same absolute error is a larger
+  percentage."""
 
 
 def _explanations(summary: dict) -> str:
@@ -517,7 +640,17 @@ def _explanations(summary: dict) -> str:
     red = {c["condition"]: c.get("value_pct") for c in V["paper-model+damped-tyres"]["claims"]
            if c["claim"].startswith("peak reduced")}
     air = pub["opt_tug_rear_airborne_pct"]
+    req = summary["estimator_requirement"]
+    meets = req["largest_noise_scale_meeting_target"]
+    rates = sorted({r["rate_hz"] for r in req["rows"]})
+    rate1, rate2 = rates[0], rates[-1]
+    pm, dflt = REQUIREMENT_VARIANTS
+    floor1 = next(r["max_pct"] for r in req["rows"] if r["variant"] == pm and r["rate_hz"] == rate1
+                  and r["noise_scale"] == 0.0)
     return EXPLANATIONS.format(
+        thr=0.1 * head["peak_nlg_force_N"] / 1e3, rate1=rate1, rate2=rate2, floor1=floor1,
+        m1_pm=_meets_phrase(meets[f"{pm}@{rate1:g}Hz"]), m1_c=_meets_phrase(meets[f"{dflt}@{rate1:g}Hz"]),
+        m2_pm=_meets_phrase(meets[f"{pm}@{rate2:g}Hz"]), m2_c=_meets_phrase(meets[f"{dflt}@{rate2:g}Hz"]),
         air_min=min(air), air_max=max(air), air_1=c_case(HEADLINE)["tug_rear_airborne_pct"],
         air_d=c_case("paper-model+damped-tyres")["tug_rear_airborne_pct"],
         c_peak=V[HEADLINE]["table3"]["class-c"]["opt-fuzzy"]["peak_1e4N"],

@@ -138,8 +138,9 @@ def test_corrupt_mjcf_is_one_line(tmp_path, paper):
 
 
 def test_reproduce_json_and_refusal_to_overwrite(tmp_path):
-    """The main job from the command line: one JSON object (tables, claims, seed spread) on
-    standard output, the report on disk, and a second run into the same folder refused."""
+    """The main job from the command line: one JSON object (tables, claims, seed spread, the
+    estimator-requirement grid) on standard output, the report on disk, and a second run
+    into the same folder refused."""
     out = tmp_path / "study"
     p = aeotts("reproduce", "--out", str(out), "--jobs", "2", "--no-recordings", "--quiet", "--json", timeout=600)
     assert p.returncode == 0, p.stderr
@@ -147,5 +148,6 @@ def test_reproduce_json_and_refusal_to_overwrite(tmp_path):
     assert Path(obj["out"]) == out and (out / "report.md").is_file()
     assert set(obj["tables"]) == {"table3", "table4"}
     assert set(obj["seed_spread"]) == {"paper-model", "paper-model+ft-feedback"}
+    assert obj["estimator_requirement"]["largest_noise_scale_meeting_target"]
     assert all("holds" in c for c in obj["claims"])
     assert "exists" in _one_line_error(aeotts("reproduce", "--out", str(out), "--quiet"))

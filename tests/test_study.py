@@ -1,6 +1,7 @@
 """The study (aeotts reproduce): its outputs, and the paper's claims checked on the results.
 
-The whole study runs once per module (72 short cases and 72 seed-spread cases, about 25 s on two cores).
+The whole study runs once per module (72 short cases, 72 seed-spread cases and 100 cases of the
+estimator-requirement grid, about 40 s on two cores).
 """
 
 from __future__ import annotations
@@ -112,6 +113,51 @@ def test_estimator_error_at_the_extrema_every_seed(summary):
     """Issue 7's 2.7 % in the standard case for each of the five seeds (measured 0.3-1.6 %)."""
     errs = _spread(summary, "paper-model", "standard")["est_largest_extrema_error_pct"]
     assert max(errs) <= study.PAPER_EST_ERROR_PCT, errs
+
+
+# ------------------------------------------- what CLI.md's 2.7 % takes
+def _req(summary, variant, rate, scale):
+    return next(r for r in summary["estimator_requirement"]["rows"]
+                if (r["variant"], r["rate_hz"], r["noise_scale"]) == (variant, rate, scale))
+
+
+def test_requirement_default_variant_is_the_default_preset(paper):
+    """The grid's second variant stands for ``aeotts run``'s default: it must be that preset."""
+    from aeotts_mj.params import apply_overrides
+    v = {v.name: v for v in study.VARIANTS}[study.REQUIREMENT_VARIANTS[1]]
+    assert apply_overrides(paper, v.overrides) == paper
+
+
+def test_requirement_grid_at_the_chosen_sensors_is_the_seed_spread(summary, paper):
+    """Its cell at the base rate and the chosen noise is the seed spread's configuration, so
+    it must give the seed spread's numbers exactly (same inputs, same seeds)."""
+    row = _req(summary, study.HEADLINE, paper.estimator.rate, 1.0)
+    assert row["est_peak_force_error_pct"] == _spread(summary, study.HEADLINE, "standard")["est_peak_force_error_pct"]
+
+
+@pytest.mark.parametrize("variant", study.REQUIREMENT_VARIANTS)
+def test_requirement_grid_separates_noise_and_step(summary, paper, variant):
+    """The estimator's error at the extrema has a sensor-noise part and a step part: at
+    either rate the noise-free worst seed is below the one at the chosen noise, and without
+    noise the doubled rate is below the base rate (first order in the step,
+    tests/test_estimator.py). Measured worst seeds (%), noise-free / chosen noise:
+    paper-model 5.0 / 15.8 at 100 Hz, 1.4 / 14.2 at 200 Hz; consistent 2.8 / 23.3 and
+    1.5 / 15.4. Each comparison has a margin of at least 1.8 ×, far above the run-to-run
+    change of the worst extremum that a model change brings (a few tenths of a percent)."""
+    r1, r2 = (paper.estimator.rate * f for f in study.REQUIREMENT_RATE_FACTORS)
+    for rate in (r1, r2):
+        assert _req(summary, variant, rate, 0.0)["max_pct"] < _req(summary, variant, rate, 1.0)["max_pct"], rate
+    assert _req(summary, variant, r2, 0.0)["max_pct"] < _req(summary, variant, r1, 0.0)["max_pct"]
+
+
+def test_requirement_table_in_the_report(summary, paper):
+    """One row per variant and rate, each with a cell per noise scale."""
+    lines = (summary["_out"] / "report.md").read_text().splitlines()
+    assert "## What CLI.md's 2.7 % takes: estimator rate and sensor noise" in lines
+    for v in study.REQUIREMENT_VARIANTS:
+        for f in study.REQUIREMENT_RATE_FACTORS:
+            row = [ln for ln in lines if ln.startswith(f"| {v} | {paper.estimator.rate * f:g} Hz | ")]
+            assert len(row) == 1 and row[0].count("|") == len(study.REQUIREMENT_NOISE_SCALES) + 3, (v, f, row)
 
 
 def test_braking_distances_within_ten_percent_and_wet_longer(summary):
