@@ -408,13 +408,14 @@ def estimator_requirement(requirement: dict[tuple[str, float, float, int], dict]
     for vn, rate, s in cells:
         ms = [requirement[(vn, rate, s, sd)] for sd in SPREAD_SEEDS]
         err = [m.get("est_peak_force_error_pct", math.nan) for m in ms]
+        worst = max(err) if all(math.isfinite(e) for e in err) else math.nan   # a seed without extrema: unknown
         rows.append({"variant": vn, "rate_hz": rate, "noise_scale": s, "seeds": list(SPREAD_SEEDS),
-                     "est_peak_force_error_pct": err, "max_pct": max(err),
+                     "est_peak_force_error_pct": err, "max_pct": worst,
                      "est_extrema_abs_error_N": [m.get("est_extrema_abs_error_N", math.nan) for m in ms],
                      "peak_nlg_force_N": [m["peak_nlg_force_N"] for m in ms]})
         key = f"{vn}@{rate:g}Hz"
         meets.setdefault(key, None)
-        if max(err) <= PAPER_EST_ERROR_PCT and (meets[key] is None or s > meets[key]):
+        if worst <= PAPER_EST_ERROR_PCT and (meets[key] is None or s > meets[key]):
             meets[key] = s
     return {"target_pct": PAPER_EST_ERROR_PCT, "noise_scales": list(REQUIREMENT_NOISE_SCALES), "rows": rows,
             "largest_noise_scale_meeting_target": meets,
@@ -428,8 +429,8 @@ def _requirement_markdown(req: dict[str, Any]) -> list[str]:
          "CLI.md's `est_peak_force_error_pct` (every extremum above 10 % of the peak), standard, opt-fuzzy, "
          "worst of seeds " + ", ".join(map(str, SPREAD_SEEDS)) + " (median in brackets), in %. "
          f"Noise × 1 is the chosen sensors ({req['accel_noise_density'] / G * 1e6:.0f} µg/√Hz accelerometers, "
-         f"{req['wheel_speed_noise_std']:g} rad/s wheel speeds); both are scaled together. The control loop runs "
-         "at the estimator's rate. **Bold**: every seed within 2.7 %.", "",
+         f"{req['wheel_speed_noise_std']:g} rad/s wheel speeds); both are scaled together. Rate: the estimator's; "
+         "the control rate is scaled with it. **Bold**: every seed within 2.7 %.", "",
          "| variant | rate | " + " | ".join(f"noise × {s:g}" for s in scales) + " |",
          "|---|---|" + "---|" * len(scales)]
     by = {(r["variant"], r["rate_hz"], r["noise_scale"]): r for r in req["rows"]}
