@@ -506,7 +506,8 @@ def report_markdown(summary: dict) -> str:
     V = summary["variants"]
     L = ["# aeotts-mj: reproduction of Qi et al. 2025 (Symmetry 17, 2131)", "",
          f"{len(summary['cases'])} cases ({len(V)} variants × 3 conditions × 4 controllers) at seed "
-         f"{summary.get('seed', 1)}, and the seed spread below, {summary['jobs']} processes, "
+         f"{summary.get('seed', 1)}, and the seed spread and the estimator-requirement grid below, "
+         f"{summary['jobs']} processes, "
          f"{summary['wall_time_s']:.0f} s wall time.", "",
          f"Tables 3 and 4 are the variant **{summary['headline']}**: {V[summary['headline']]['label']}. "
          "The other variants switch one modelling choice each (below).", "",
