@@ -248,9 +248,9 @@ def reproduce(params: Params, out: Path, jobs: int = 0, seed: int = 1, record: b
     by_name = {v.name: v for v in VARIANTS}
     tasks += [(params, by_name[vn], c, k, sd, None, False) for vn in SPREAD_VARIANTS for c in CONDITIONS
               for k in METHODS for sd in SPREAD_SEEDS if sd != seed]
-    req = {v.name: (vn, rate, s) for v, vn, rate, s in requirement_variants(params)}
-    tasks += [(params, v, "standard", "opt-fuzzy", sd, None, False) for v, *_ in requirement_variants(params)
-              for sd in SPREAD_SEEDS]
+    grid = requirement_variants(params)
+    req = {v.name: (vn, rate, s) for v, vn, rate, s in grid}
+    tasks += [(params, v, "standard", "opt-fuzzy", sd, None, False) for v, *_ in grid for sd in SPREAD_SEEDS]
     results: dict[tuple[str, str, str], CaseResult] = {}
     spread: dict[tuple[str, str, str, int], dict] = {}
     requirement: dict[tuple[str, float, float, int], dict] = {}
