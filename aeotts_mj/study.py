@@ -397,6 +397,11 @@ def seed_spread(spread: dict[tuple[str, str, str, int], dict]) -> dict[str, Any]
     return out
 
 
+def _grid_key(variant: str, rate: float) -> str:
+    """Key of one (variant, rate) row pair in ``largest_noise_scale_meeting_target``."""
+    return f"{variant}@{rate:g}Hz"
+
+
 def estimator_requirement(requirement: dict[tuple[str, float, float, int], dict], params: Params) -> dict[str, Any]:
     """CLI.md's ``est_peak_force_error_pct`` (standard, opt-fuzzy) over :data:`SPREAD_SEEDS`
     per requirement variant, rate and noise scale (``requirement[(variant, rate, scale,
@@ -413,7 +418,7 @@ def estimator_requirement(requirement: dict[tuple[str, float, float, int], dict]
                      "est_peak_force_error_pct": err, "max_pct": worst,
                      "est_extrema_abs_error_N": [m.get("est_extrema_abs_error_N", math.nan) for m in ms],
                      "peak_nlg_force_N": [m["peak_nlg_force_N"] for m in ms]})
-        key = f"{vn}@{rate:g}Hz"
+        key = _grid_key(vn, rate)
         meets.setdefault(key, None)
         if worst <= PAPER_EST_ERROR_PCT and (meets[key] is None or s > meets[key]):
             meets[key] = s
@@ -434,7 +439,8 @@ def _requirement_markdown(req: dict[str, Any]) -> list[str]:
          "| variant | rate | " + " | ".join(f"noise × {s:g}" for s in scales) + " |",
          "|---|---|" + "---|" * len(scales)]
     by = {(r["variant"], r["rate_hz"], r["noise_scale"]): r for r in req["rows"]}
-    for vn, rate in dict.fromkeys((r["variant"], r["rate_hz"]) for r in req["rows"]):
+    pairs = list(dict.fromkeys((r["variant"], r["rate_hz"]) for r in req["rows"]))
+    for vn, rate in pairs:
         cells = []
         for s in scales:
             r = by.get((vn, rate, s))
@@ -445,9 +451,9 @@ def _requirement_markdown(req: dict[str, Any]) -> list[str]:
             cells.append(f"**{c}**" if r["max_pct"] <= req["target_pct"] else c)
         L.append(f"| {vn} | {rate:g} Hz | " + " | ".join(cells) + " |")
     L.append("")
-    for key, s in req["largest_noise_scale_meeting_target"].items():
-        vn, rate = key.split("@")
-        L.append(f"* {vn} at {rate[:-2]} Hz: " + _meets_phrase(s) + ".")
+    meets = req["largest_noise_scale_meeting_target"]
+    for vn, rate in pairs:
+        L.append(f"* {vn} at {rate:g} Hz: " + _meets_phrase(meets[_grid_key(vn, rate)]) + ".")
     return L + [""]
 
 
@@ -651,8 +657,8 @@ def _explanations(summary: dict) -> str:
                   and r["noise_scale"] == 0.0)
     return EXPLANATIONS.format(
         thr=0.1 * head["peak_nlg_force_N"] / 1e3, rate1=rate1, rate2=rate2, floor1=floor1,
-        m1_pm=_meets_phrase(meets[f"{pm}@{rate1:g}Hz"]), m1_c=_meets_phrase(meets[f"{dflt}@{rate1:g}Hz"]),
-        m2_pm=_meets_phrase(meets[f"{pm}@{rate2:g}Hz"]), m2_c=_meets_phrase(meets[f"{dflt}@{rate2:g}Hz"]),
+        m1_pm=_meets_phrase(meets[_grid_key(pm, rate1)]), m1_c=_meets_phrase(meets[_grid_key(dflt, rate1)]),
+        m2_pm=_meets_phrase(meets[_grid_key(pm, rate2)]), m2_c=_meets_phrase(meets[_grid_key(dflt, rate2)]),
         air_min=min(air), air_max=max(air), air_1=c_case(HEADLINE)["tug_rear_airborne_pct"],
         air_d=c_case("paper-model+damped-tyres")["tug_rear_airborne_pct"],
         c_peak=V[HEADLINE]["table3"]["class-c"]["opt-fuzzy"]["peak_1e4N"],
