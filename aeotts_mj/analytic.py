@@ -320,6 +320,9 @@ class AnalyticModel:
         self.road_h = [float(v) for v in heights]
         self.road_s = [float(v) for v in np.diff(heights) / dx] + [0.0]
         self.road_n = len(self.road_h)
+        # RunwayParams.rough_under: the vehicle whose wheels do not read the profile rolls on z = 0
+        under = params.runway.rough_under
+        self.rough_tug, self.rough_main = under in ("both", "tug"), under in ("both", "aircraft")
         self.off_runway = False
         self.inputs = Inputs()
         # preloads, then the statics from these very equations
@@ -388,14 +391,18 @@ class AnalyticModel:
                               main_free_radius=self.r0[2], residual=residual)
 
     # ---------------------------------------------------------------- road
-    def road_at(self, x: float) -> tuple[float, float]:
-        """Runway height q [m] and slope q' [-] at world x (piecewise linear, as the heightfield)."""
+    def road_at(self, x: float, rough: bool = True) -> tuple[float, float]:
+        """Runway height q [m] and slope q' [-] at world x (piecewise linear, as the heightfield);
+        ``rough=False``: the level runway (0, 0), for a vehicle that ``RunwayParams.rough_under``
+        takes off the profile."""
         u = (x - self.road_x0) * self.road_inv_dx
         i = int(math.floor(u))
         if i < 0 or i >= self.road_n - 1:
             self.off_runway = True
             i = 0 if i < 0 else self.road_n - 2
             u = float(i)
+        if not rough:
+            return 0.0, 0.0
         h0 = self.road_h[i]
         return h0 + (u - i) * (self.road_h[i + 1] - h0), self.road_s[i]
 
@@ -423,7 +430,7 @@ class AnalyticModel:
             rx, rz = cs * ox + sn * oz, -sn * ox + cs * oz
             xc, zc = X1 + rx, Z1 + rz
             vcx, vcz = vx1 + w1 * rz, vz1 - w1 * rx
-            q, dq = self.road_at(xc)
+            q, dq = self.road_at(xc, self.rough_tug)
             k, c = (self.k1, self.c1) if j == 0 else (self.k2, self.c2)
             defl = self.r0[j] - (zc - q)
             if defl > 0.0:
@@ -452,7 +459,7 @@ class AnalyticModel:
         # ---- main wheel
         Xf, Zf = x2 + self.x_fus0, self.h2 + z2
         xm, zm = Xf - self.l5, self.R2 + z4
-        q, dq = self.road_at(xm)
+        q, dq = self.road_at(xm, self.rough_main)
         defl = self.r0[2] - (zm - q)
         if defl > 0.0:
             Fn3 = self.k4 * defl - self.c4 * (vz4 - dq * vx2)

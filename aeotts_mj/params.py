@@ -212,6 +212,11 @@ class RunwayParams:
     start_x: float = P(-60.0, "m", "chosen: world x of the first heightfield column (the train's rear "
                        "wheel starts near -18.5 m)", check="finite")
     seed: int = P(1, "-", "chosen: seed of the shipped runways", check="int_nonnegative")
+    rough_under: str = P("both", "-", "chosen: whose wheels roll over the profile: 'both' vehicles (the "
+                         "physical runway), or only the 'tug' or the 'aircraft' (main gear), the other's "
+                         "wheels on the level runway z = 0 (the nominal surface of the home keyframe); a "
+                         "diagnostic that attributes a rough-runway result to one vehicle's ride",
+                         check="choice:both|tug|aircraft")
 
 
 # ------------------------------------------------------------------------ brakes

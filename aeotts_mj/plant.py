@@ -8,7 +8,9 @@ the brake torques, through the control callback (see ``callbacks.py``):
   the runway under it, ``F_n = max(0, k·(r0 − d) − c·ḋ)`` with ``d`` the height of the
   wheel centre above the road (read from the heightfield as MuJoCo holds it) and
   ``r0`` the free radius (model.statics). This is the paper's k1, c1 / k2, c2 / k4, c4
-  in N/m and N·s/m, exactly (a MuJoCo contact would not give that, STACK.md).
+  in N/m and N·s/m, exactly (a MuJoCo contact would not give that, STACK.md). With
+  ``RunwayParams.rough_under`` = ``tug`` or ``aircraft`` only that vehicle's wheels read
+  the heightfield; the other's roll on the level runway z = 0 (a diagnostic).
 * **Tyre, longitudinal**: the average-lumped LuGre model (``tire.py``). With the
   bristle deflection z frozen over a step, ``μ = (σ0 − σ1·β)·z + (σ1 + σ2)·v_r`` where
   ``β = σ0·|v_r|/g(v_r) + κ·|ω·R|``. The stiff part is the damping-like term
@@ -99,6 +101,12 @@ class Plant:
         self.n_road = len(self.road)
         self.road_slope = [(self.road[i + 1] - self.road[i]) * self.inv_dx for i in range(self.n_road - 1)]
         self.road_slope.append(self.road_slope[-1])
+        # the road each wheel (WHEELS order) reads: the heightfield, or the level z = 0
+        # for the vehicle that RunwayParams.rough_under takes off the profile
+        rough, level = (self.road, self.road_slope), ([0.0] * self.n_road, [0.0] * self.n_road)
+        under = p.runway.rough_under
+        self.wheel_roads = [rough if under == "both" or (under == "tug") == (name != "main") else level
+                            for name in WHEELS]
         self.off_runway = False
         t, g = p.tug, p.gear
         # Per wheel: body, hinge dof, carrier root body and its dofs (x, z, pitch), slide dof.
@@ -144,12 +152,15 @@ class Plant:
         # J/dt and D = σ1 + σ2 precomputed; psi = 0.5 (Table 2) takes math.sqrt instead of a power.
         self._fast = [(w, c["body"], c["on_carrier"], c["dx"], c["dz"], c["dp"], c["hinge"], c["R"], c["J"] / self.dt,
                        c["r0"], c["k"], c["c"], c["s0"], c["s1"], c["s1"] + c["s2"], c["mu_c"], c["dmu"], c["inv_vs"],
-                       c["psi"], c["psi"] == 0.5, c["kappa"]) for w, c in zip(self.wheels, self.wheel_cfg)]
+                       c["psi"], c["psi"] == 0.5, c["kappa"]) + wr
+                      for w, c, wr in zip(self.wheels, self.wheel_cfg, self.wheel_roads)]
         self._nv = m.nv
 
     # ------------------------------------------------------------------ road
-    def road_at(self, x: float) -> tuple[float, float]:
-        """Height [m] and slope [-] of the runway at world x (piecewise linear)."""
+    def road_at(self, x: float, wheel: int | None = None) -> tuple[float, float]:
+        """Height [m] and slope [-] of the runway at world x (piecewise linear): the
+        heightfield's, or with ``wheel`` (an index into ``WHEELS``) the road that wheel reads."""
+        road, road_slope = (self.road, self.road_slope) if wheel is None else self.wheel_roads[wheel]
         u = (x - self.x0) * self.inv_dx
         i = int(u)
         if i < 0 or i >= self.n_road - 1:
@@ -157,8 +168,8 @@ class Plant:
             i = 0 if i < 0 else self.n_road - 2
             u = float(i)
         f = u - i
-        h0 = self.road[i]
-        return h0 + f * (self.road[i + 1] - h0), self.road_slope[i]
+        h0 = road[i]
+        return h0 + f * (road[i + 1] - h0), road_slope[i]
 
     # ------------------------------------------------------------- callbacks
     def passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -182,9 +193,9 @@ class Plant:
         afx, _, afz = xpos[self.b_ac]
         w1 = qvel[tp]
         exp, sqrt = math.exp, math.sqrt
-        x0r, inv_dx, road, slope, n_last = self.x0, self.inv_dx, self.road, self.road_slope, self.n_road - 1
-        for w, body, on_carrier, dxv, dzv, dpv, hinge, R, Jdt, r0, k, c, s0, s1, D, muc, dmu, ivs, psi, root, kap \
-                in self._fast:
+        x0r, inv_dx, n_last = self.x0, self.inv_dx, self.n_road - 1
+        for w, body, on_carrier, dxv, dzv, dpv, hinge, R, Jdt, r0, k, c, s0, s1, D, muc, dmu, ivs, psi, root, kap, \
+                road, slope in self._fast:
             px, _, pz = xpos[body]
             if on_carrier:
                 # main wheel: on the aircraft's longitudinal carrier, vertical slide z4

@@ -114,6 +114,24 @@ def test_passive_tug_trace_converges_with_the_mujoco_step():
     assert c2["signals"]["tug_pitch_rad"]["nrmse_ac"] < 0.5 * c1["signals"]["tug_pitch_rad"]["nrmse_ac"]
 
 
+def test_passive_class_c_with_the_tug_on_a_level_runway():
+    # runway.rough_under = "aircraft": class C under the main gear only, the tug's wheels on
+    # the level runway. The tug never hops, so the two models must now agree on every
+    # vertical signal, the tug's included: nrmse within 5 % (measured <= 2.5 %, the main
+    # gear's load; the tug's traces 0.1-0.3 %). And the clamp force Ft, 3.1 kN RMS rolling
+    # over class C under both vehicles, must almost vanish: below 1 % of that (measured
+    # 1.7 N, 0.05 %): the rolling tug's ride, not the aircraft's, makes the NLG force.
+    p = dataclasses.replace(_paper(), runway=dataclasses.replace(_paper().runway, rough_under="aircraft"))
+    runs = X.passive_runs(p, "class-c", 1, duration=8.0)
+    c = X.compare_passive(runs["analytic"], runs["mujoco"], skip=1.0)
+    for col, s in c["signals"].items():
+        assert s["nrmse_ac"] < 0.05, (col, s)
+    for wheel in ("tug_rear", "tug_front"):
+        assert c[f"{wheel}_airborne_fraction"] == {"analytic": 0.0, "mujoco": 0.0}
+    both = X.compare_passive(*(_passive()[k] for k in ("analytic", "mujoco")), skip=1.0)
+    assert c["signals"]["ft_N"]["rms_ac_mujoco"] < 0.01 * both["signals"]["ft_N"]["rms_ac_mujoco"]
+
+
 # ------------------------------------------------- braking, prescribed torques
 @pytest.mark.parametrize("condition,case", [("standard", "tug-unbraked"), ("standard", "tug-constant"),
                                             ("class-c", "tug-constant")])

@@ -58,6 +58,12 @@ def test_angle_out_of_range(paper):
         P.set_dotted(paper, "puhs.front_angle", 95.0)
 
 
+def test_rough_under_is_a_choice(paper):
+    assert P.set_dotted(paper, "runway.rough_under", "tug").runway.rough_under == "tug"
+    with pytest.raises(P.ParamError, match=r"^runway\.rough_under must be one of both, tug, aircraft, got 'nose'"):
+        P.set_dotted(paper, "runway.rough_under", "nose")
+
+
 def test_geometry_must_be_consistent(paper):
     with pytest.raises(P.ParamError, match=r"nose_wheel_to_rear_axle"):
         P.set_dotted(paper, "tug.cg_to_nose_wheel", 2.5)

@@ -116,3 +116,27 @@ def test_tyre_force_acts_on_the_end_of_step_slip(paper):
     # the carrier's acceleration is predicted from the previous step: what remains is the
     # change of acceleration over one step, far below the |a|·dt/v ≈ 1e-3 of splitting it
     assert max(errs) < 5e-5
+
+
+def test_rough_under_one_vehicle_puts_the_other_on_the_level_runway(paper):
+    """``runway.rough_under``: the wheels of the named vehicle read the heightfield, the
+    other's the level runway z = 0. Their normal loads must be, wheel by wheel, those of the
+    class-C runway or of a flat one (same state, same heightfield otherwise)."""
+    import dataclasses
+    prof = terrain.load_runway("C", 1, paper.runway)
+    d0 = _state(model.build(paper, prof), np.random.default_rng(1))
+
+    def loads(params, profile):
+        am = model.build(params, profile)
+        pl = Plant(am)
+        d = am.home()
+        d.qpos[:], d.qvel[:] = d0.qpos, d0.qvel
+        mujoco.mj_kinematics(am.mj, d)
+        pl.passive(am.mj, d)
+        return [w.F_n for w in pl.wheels]
+
+    rough, flat = loads(paper, prof), loads(paper, info.flat_profile(paper))
+    assert all(abs(a - b) > 1.0 for a, b in zip(rough, flat))   # the runway matters under every wheel
+    for who, expect in (("tug", rough[:2] + flat[2:]), ("aircraft", flat[:2] + rough[2:])):
+        p = dataclasses.replace(paper, runway=dataclasses.replace(paper.runway, rough_under=who))
+        assert loads(p, prof) == pytest.approx(expect, rel=1e-12, abs=1e-9), who
