@@ -152,7 +152,8 @@ def cmd_reproduce(args) -> int:
                         progress=not args.quiet)
     obj = {"out": summary["out"], "wall_time_s": summary["wall_time_s"], "jobs": summary["jobs"],
            "claims": summary["claims"], "tables": summary["tables"], "seed_spread": summary["seed_spread"],
-           "estimator_requirement": summary["estimator_requirement"]}
+           "estimator_requirement": summary["estimator_requirement"],
+           "class_c_attribution": summary["class_c_attribution"]}
     if args.json:
         _emit(obj, True, _kv_text)
     else:

@@ -144,6 +144,25 @@ issue's minimum, and 200 Hz, a usual rate of a brake controller); the control pe
 base's substeps is left out."""
 
 
+ROUGH_UNDER = ("tug", "aircraft")
+"""The class-C attribution: the headline variant with the runway's roughness under one
+vehicle only (``RunwayParams.rough_under``; the other's wheels on the level runway), class
+C, the three methods, every seed of :data:`SPREAD_SEEDS`. The seed spread's headline is
+the case with the roughness under both. It measures whose ride makes class C's NLG force."""
+
+
+def attribution_variants() -> list[tuple[Variant, str]]:
+    """``(variant, rough_under)`` of the class-C attribution (:data:`ROUGH_UNDER`)."""
+    head = {v.name: v for v in VARIANTS}[HEADLINE]
+    out = []
+    for who in ROUGH_UNDER:
+        over = {g: dict(fields) for g, fields in head.overrides.items()}
+        over.setdefault("runway", {})["rough_under"] = who
+        out.append((Variant(f"{HEADLINE}+rough-under-{who}-only", over,
+                            f"{HEADLINE} with the runway's roughness under the {who}'s wheels only"), who))
+    return out
+
+
 def requirement_variants(params: Params) -> list[tuple[Variant, str, float, float]]:
     """The cases of the estimator-requirement grid (standard, opt-fuzzy, every seed of
     :data:`SPREAD_SEEDS`): ``(variant, base variant name, rate [Hz], noise scale)``, each
@@ -251,13 +270,20 @@ def reproduce(params: Params, out: Path, jobs: int = 0, seed: int = 1, record: b
     grid = requirement_variants(params)
     req = {v.name: (vn, rate, s) for v, vn, rate, s in grid}
     tasks += [(params, v, "standard", "opt-fuzzy", sd, None, False) for v, *_ in grid for sd in SPREAD_SEEDS]
+    attr = {v.name: who for v, who in attribution_variants()}
+    tasks += [(params, v, "class-c", k, sd, None, False) for v, _ in attribution_variants() for k in METHODS
+              for sd in SPREAD_SEEDS]
     results: dict[tuple[str, str, str], CaseResult] = {}
     spread: dict[tuple[str, str, str, int], dict] = {}
     requirement: dict[tuple[str, float, float, int], dict] = {}
+    attribution: dict[tuple[str, str, int], dict] = {}
 
     def collect(r: CaseResult) -> None:
         if r.variant in req:
             requirement[req[r.variant] + (int(r.metrics["seed"]),)] = r.metrics
+            return
+        if r.variant in attr:
+            attribution[(attr[r.variant], r.controller, int(r.metrics["seed"]))] = r.metrics
             return
         if int(r.metrics["seed"]) == seed:
             results[(r.variant, r.condition, r.controller)] = r
@@ -293,6 +319,7 @@ def reproduce(params: Params, out: Path, jobs: int = 0, seed: int = 1, record: b
     summary = summarise(results, wall, jobs)
     summary["seed_spread"] = seed_spread(spread)
     summary["estimator_requirement"] = estimator_requirement(requirement, params)
+    summary["class_c_attribution"] = class_c_attribution(attribution, spread)
     summary["seed"] = seed
     from .presets import compare, compare_markdown
     summary["preset_comparison_md"] = compare_markdown(compare())
@@ -395,6 +422,52 @@ def seed_spread(spread: dict[tuple[str, str, str, int], dict]) -> dict[str, Any]
                              "est_peak_force_error_pct": est_cli,
                              "opt_tug_rear_airborne_pct": air}
     return out
+
+
+def class_c_attribution(attribution: dict[tuple[str, str, int], dict],
+                        spread: dict[tuple[str, str, str, int], dict]) -> dict[str, Any]:
+    """Class C, headline variant, over :data:`SPREAD_SEEDS`, with the roughness under both
+    vehicles (the seed spread's cases) and under one only (``attribution[(rough_under,
+    controller, seed)]``, :data:`ROUGH_UNDER`): per seed opt-fuzzy's peak, the worse other
+    method's peak, the reduction between them and opt-fuzzy's rear-wheel airborne share;
+    and, for reference, opt-fuzzy's peak in the standard condition (class A under both)."""
+    rows = []
+    for who in ("both",) + ROUGH_UNDER:
+        opt, worse, red, air = [], [], [], []
+        for sd in SPREAD_SEEDS:
+            m = {k: spread[(HEADLINE, "class-c", k, sd)] if who == "both" else attribution[(who, k, sd)]
+                 for k in METHODS}
+            pk = {k: m[k]["peak_nlg_force_N"] for k in METHODS}
+            opt.append(pk["opt-fuzzy"])
+            worse.append(max(pk["avg-pi"], pk["avg-fuzzy"]))
+            red.append(100.0 * (1.0 - opt[-1] / worse[-1]))
+            air.append(m["opt-fuzzy"].get("tug_rear_airborne_pct", math.nan))
+        rows.append({"rough_under": who, "seeds": list(SPREAD_SEEDS), "opt_peak_N": opt,
+                     "opt_peak_median_N": float(np.median(opt)), "worse_other_peak_N": worse,
+                     "worse_other_peak_median_N": float(np.median(worse)), "reduction_pct": red,
+                     "reduction_median_pct": float(np.median(red)), "opt_tug_rear_airborne_pct": air})
+    std = [spread[(HEADLINE, "standard", "opt-fuzzy", sd)]["peak_nlg_force_N"] for sd in SPREAD_SEEDS]
+    return {"variant": HEADLINE, "rows": rows, "standard_opt_peak_N": std,
+            "standard_opt_peak_median_N": float(np.median(std))}
+
+
+def _attribution_markdown(att: dict[str, Any]) -> list[str]:
+    L = ["## Class C: whose ride makes the NLG force", "",
+         f"Variant {att['variant']}, class C, seeds " + ", ".join(map(str, SPREAD_SEEDS)) + ", with the "
+         "runway's roughness under both vehicles or under one only (`runway.rough_under`: the other "
+         "vehicle's wheels roll on the level runway). Peaks in kN; reduction: opt-fuzzy against the worse "
+         "of the other two methods (target ≥ 50 %). For reference, opt-fuzzy's peak in the standard "
+         "condition (class A under both): " + ", ".join(f"{x / 1e3:.1f}" for x in att["standard_opt_peak_N"])
+         + f" kN (median {att['standard_opt_peak_median_N'] / 1e3:.1f}).", "",
+         "| roughness under | opt-fuzzy peak per seed | median | worse other method, median | "
+         "reduction per seed (%) | median | tug rear wheel airborne, opt-fuzzy (%) |",
+         "|---|---|---|---|---|---|---|"]
+    for r in att["rows"]:
+        L.append(f"| {r['rough_under']} | " + ", ".join(f"{x / 1e3:.1f}" for x in r["opt_peak_N"])
+                 + f" | {r['opt_peak_median_N'] / 1e3:.1f} | {r['worse_other_peak_median_N'] / 1e3:.1f} | "
+                 + ", ".join(f"{x:.0f}" for x in r["reduction_pct"]) + f" | {r['reduction_median_pct']:.0f} | "
+                 + ", ".join(f"{x:.0f}" for x in r["opt_tug_rear_airborne_pct"]) + " |")
+    return L + [""]
 
 
 def _grid_key(variant: str, rate: float) -> str:
@@ -512,7 +585,8 @@ def report_markdown(summary: dict) -> str:
     V = summary["variants"]
     L = ["# aeotts-mj: reproduction of Qi et al. 2025 (Symmetry 17, 2131)", "",
          f"{len(summary['cases'])} cases ({len(V)} variants × 3 conditions × 4 controllers) at seed "
-         f"{summary.get('seed', 1)}, and the seed spread and the estimator-requirement grid below, "
+         f"{summary.get('seed', 1)}, and the seed spread, the class-C attribution and the estimator-requirement "
+         "grid below, "
          f"{summary['jobs']} processes, "
          f"{summary['wall_time_s']:.0f} s wall time.", "",
          f"Tables 3 and 4 are the variant **{summary['headline']}**: {V[summary['headline']]['label']}. "
@@ -552,6 +626,8 @@ def report_markdown(summary: dict) -> str:
     L += [""]
     if summary.get("seed_spread"):
         L += _spread_markdown(summary["seed_spread"])
+    if summary.get("class_c_attribution"):
+        L += _attribution_markdown(summary["class_c_attribution"])
     if summary.get("estimator_requirement"):
         L += _requirement_markdown(summary["estimator_requirement"])
     L += ["## Why our numbers differ", "", _explanations(summary) if summary.get("seed_spread") else "", ""]
@@ -595,18 +671,23 @@ in the project README ("Modelling decisions").
   the paper does not give: Table 2's constants on the main tyre's own patch, an ideal slip
   servo that ramps the force to the peak adhesion in 1 s; the wet film was calibrated to
   Table 4's mean wet stop (README, decision 12), so the wet distances are not independent.
-* **Class C**: the tug's axle loads swing with the old runway (with Table 1's tyre
-  damping, 0.25-0.6 % of critical, its lightly loaded rear wheel is airborne for
-  {air_min:.0f}-{air_max:.0f} % of the stop under opt-fuzzy, over the {n} seeds, and lands
-  locked; the paper's linear tyres cannot leave the ground). The methods as published feed the aircraft's force forward and cannot hold the
-  tug's achieved braking force on that demand. opt-fuzzy still has the lowest peak and RMS
-  for {c_low} of {n} seeds, but its reduction against the worse method is
-  {c_pub_min:.0f}-{c_pub_max:.0f} % as published (median {c_pub_med:.0f} %, seed spread above)
-  and {c_fb_min:.0f}-{c_fb_max:.0f} % with the Ft feedback (median {c_fb_med:.0f} %), against the
-  paper's 53 %. Tyres damped at 5 % of critical (variant `paper-model+damped-tyres`) cut
-  the rear wheel's airborne time from {air_1:.0f} % to {air_d:.0f} % and opt-fuzzy's class-C
-  peak from {c_peak:.1f} to {c_peak_d:.1f} × 1e4 N, but leave the reduction at {c_red_d:.0f} %
-  (seed {seed}): the light damping is not what keeps class C short.
+* **Class C** is the tug's own ride. The tug has no suspension: on Table 1's stiff tyres,
+  damped at 0.25-0.6 % of critical, its axle loads swing with the old runway, and its
+  lightly loaded rear wheel is airborne for {air_min:.0f}-{air_max:.0f} % of the stop under
+  opt-fuzzy over the {n} seeds and lands locked. The methods as published feed the
+  aircraft's force forward and cannot hold the tug's achieved braking force on that demand.
+  opt-fuzzy still has the lowest peak and RMS for {c_low} of {n} seeds, but its reduction
+  against the worse method is {c_pub_min:.0f}-{c_pub_max:.0f} % as published (median
+  {c_pub_med:.0f} %, seed spread above) and {c_fb_min:.0f}-{c_fb_max:.0f} % with the Ft feedback
+  (median {c_fb_med:.0f} %), against the paper's 53 %. Putting the roughness under one
+  vehicle only (the attribution table above) says whose ride it is: under the tug only,
+  opt-fuzzy's median peak is {a_tug:.1f} kN against {a_both:.1f} kN under both, and the median
+  reduction {r_tug:.0f} %; under the aircraft only (the tug on a level runway) the peak is
+  {a_ac:.1f} kN, near the standard condition's {a_std:.1f} kN, and the reduction {r_ac:.0f} %.
+  Tyres damped at 5 % of critical (variant `paper-model+damped-tyres`) cut the rear
+  wheel's airborne time from {air_1:.0f} % to {air_d:.0f} % and opt-fuzzy's class-C peak from
+  {c_peak:.1f} to {c_peak_d:.1f} × 1e4 N, but leave the reduction at {c_red_d:.0f} % (seed
+  {seed}): the hops are not what keeps class C short of the target; the tug's ride is.
 * **The estimator's error at the force extrema** depends on the accelerometer, which the
   paper does not specify: with a low-noise part (75 µg/√Hz, the default) the error at the
   three largest extrema of the standard case is {e_min:.1f}-{e_max:.1f} % over {n} seeds
@@ -655,7 +736,12 @@ def _explanations(summary: dict) -> str:
     pm, dflt = REQUIREMENT_VARIANTS
     floor1 = next(r["max_pct"] for r in req["rows"] if r["variant"] == pm and r["rate_hz"] == rate1
                   and r["noise_scale"] == 0.0)
+    att = {r["rough_under"]: r for r in summary["class_c_attribution"]["rows"]}
     return EXPLANATIONS.format(
+        a_both=att["both"]["opt_peak_median_N"] / 1e3, a_tug=att["tug"]["opt_peak_median_N"] / 1e3,
+        a_ac=att["aircraft"]["opt_peak_median_N"] / 1e3,
+        a_std=summary["class_c_attribution"]["standard_opt_peak_median_N"] / 1e3,
+        r_tug=att["tug"]["reduction_median_pct"], r_ac=att["aircraft"]["reduction_median_pct"],
         thr=0.1 * head["peak_nlg_force_N"] / 1e3, rate1=rate1, rate2=rate2, floor1=floor1,
         m1_pm=_meets_phrase(meets[_grid_key(pm, rate1)]), m1_c=_meets_phrase(meets[_grid_key(dflt, rate1)]),
         m2_pm=_meets_phrase(meets[_grid_key(pm, rate2)]), m2_c=_meets_phrase(meets[_grid_key(dflt, rate2)]),

@@ -139,7 +139,7 @@ def test_corrupt_mjcf_is_one_line(tmp_path, paper):
 
 def test_reproduce_json_and_refusal_to_overwrite(tmp_path):
     """The main job from the command line: one JSON object (tables, claims, seed spread, the
-    estimator-requirement grid) on standard output, the report on disk, and a second run
+    estimator-requirement grid, the class-C attribution) on standard output, the report on disk, and a second run
     into the same folder refused."""
     out = tmp_path / "study"
     p = aeotts("reproduce", "--out", str(out), "--jobs", "2", "--no-recordings", "--quiet", "--json", timeout=600)
@@ -149,5 +149,6 @@ def test_reproduce_json_and_refusal_to_overwrite(tmp_path):
     assert set(obj["tables"]) == {"table3", "table4"}
     assert set(obj["seed_spread"]) == {"paper-model", "paper-model+ft-feedback"}
     assert obj["estimator_requirement"]["largest_noise_scale_meeting_target"]
+    assert [r["rough_under"] for r in obj["class_c_attribution"]["rows"]] == ["both", "tug", "aircraft"]
     assert all("holds" in c for c in obj["claims"])
     assert "exists" in _one_line_error(aeotts("reproduce", "--out", str(out), "--quiet"))

@@ -1,7 +1,7 @@
 """The study (aeotts reproduce): its outputs, and the paper's claims checked on the results.
 
-The whole study runs once per module (72 short cases, 72 seed-spread cases and 100 cases of the
-estimator-requirement grid, about 40 s on two cores).
+The whole study runs once per module (72 short cases, 72 seed-spread cases, 30 cases of the
+class-C attribution and 100 cases of the estimator-requirement grid, about 40 s on two cores).
 """
 
 from __future__ import annotations
@@ -97,7 +97,9 @@ def test_median_reduction_at_least_half(summary, variant, condition):
     "with the runway (its lightly loaded rear wheel airborne 20-68 % of the stop) and the methods as "
     "published, a feed-forward of the aircraft's force, cannot hold the tug's achieved braking force "
     "on the demand; damping the tyres at 5 % of critical halves the airborne time but leaves the "
-    "median at 47 %; with the Ft feedback the median is 53 % (test above)"))
+    "median at 47 %; with the Ft feedback the median is 53 % (test above); with the tug on a level "
+    "runway, the roughness under the aircraft only, it is 57 % (test_class_c_target_holds_with_the_tug_on_"
+    "a_level_runway)"))
 def test_median_reduction_as_published_class_c(summary):
     assert _spread(summary, "paper-model", "class-c")["reduction_median_pct"] >= 50.0
 
@@ -107,6 +109,41 @@ def test_class_c_reduction_is_still_large(summary):
     other method (measured at least 26 % as published and 38 % with the Ft feedback)."""
     for variant in study.SPREAD_VARIANTS:
         assert min(_spread(summary, variant, "class-c")["reduction_pct"]) >= 20.0, variant
+
+
+# ------------------------------------------------- class C: whose ride
+def _attr(summary, who):
+    return next(r for r in summary["class_c_attribution"]["rows"] if r["rough_under"] == who)
+
+
+def test_attribution_both_is_the_seed_spread(summary):
+    """Its row "both" is the seed spread's class-C headline: the same reductions exactly."""
+    assert _attr(summary, "both")["reduction_pct"] == _spread(summary, study.HEADLINE, "class-c")["reduction_pct"]
+
+
+def test_class_c_force_is_the_tugs_ride(summary):
+    """With the roughness under the tug only, opt-fuzzy's median class-C peak stays within
+    15 % of the one under both (measured 51.4 against 53.2 kN); under the aircraft only, the
+    tug on a level runway, it falls to that of the standard condition (class A under both)
+    within 30 % (measured 21.3 against 19.6 kN; the standard medians move by 10-20 kN from
+    seed to seed, hence 30 %), and below 60 % of the one under both (measured 40 %)."""
+    both, tug, ac = (_attr(summary, w)["opt_peak_median_N"] for w in ("both", "tug", "aircraft"))
+    std = summary["class_c_attribution"]["standard_opt_peak_median_N"]
+    assert abs(tug / both - 1.0) <= 0.15, (tug, both)
+    assert abs(ac / std - 1.0) <= 0.30, (ac, std)
+    assert ac <= 0.6 * both, (ac, both)
+
+
+def test_tug_on_a_level_runway_never_hops(summary):
+    """The rear wheel's 20-68 % airborne on class C is the runway under the tug: on a level
+    runway it stays on the ground through every braking stop (measured 0 % on all seeds)."""
+    assert _attr(summary, "aircraft")["opt_tug_rear_airborne_pct"] == [0.0] * len(study.SPREAD_SEEDS)
+
+
+def test_class_c_target_holds_with_the_tug_on_a_level_runway(summary):
+    """Issue 7's 50 % on class C, as published, once the tug's ride is taken off the runway
+    (median of seeds 1-5, measured 57 %): what misses it is the tug's ride."""
+    assert _attr(summary, "aircraft")["reduction_median_pct"] >= 100.0 * study.PEAK_REDUCTION_TARGET
 
 
 def test_estimator_error_at_the_extrema_every_seed(summary):
