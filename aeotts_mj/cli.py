@@ -315,7 +315,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("tune", help="the Ziegler-Nichols experiment for the PI slip controller",
                         description="Finds the ultimate gain and period of the P-only slip loop (wheel on drum "
                         "at the rear wheel's static load) and prints the Ziegler-Nichols PI gains; --write stores "
-                        "them in the gains file that avg-pi and the fuzzy PID's base gains use.")
+                        "them in the gains file that avg-pi and the fuzzy PID's base gains use for every "
+                        "parameter set with this experiment (the file records its digest; any other set runs "
+                        "its own experiment when a controller is built).")
     sp.add_argument("--write", action="store_true", help="write the gains file of this installation")
     common(sp)
     sp.set_defaults(func=cmd_tune)

@@ -105,8 +105,9 @@ stop over-brakes by 20–40 kN (the slip noise 0.02·R1/v and the tug's pitch ra
 measured slip meaningless), peaking at 44–54 kN; at 3 m/s the same runs peak at
 16–24 kN. The last 3 m/s are the last ~0.5 m of the stop.
 
-* PI (``avg-pi``): p = Kp·e + Ki·∫e, e = λ* − λ, the Ziegler–Nichols PI gains of
-  :mod:`aeotts_mj.tune` (``data_pi_gains.toml``), fixed.
+* PI (``avg-pi``): p = Kp·e + Ki·∫e, e = λ* − λ, the Ziegler–Nichols PI gains of the
+  parameter set's own experiment (:func:`gains_for`; :mod:`aeotts_mj.tune`, stored in
+  ``data_pi_gains.toml`` for the default preset), fixed.
 * Fuzzy PID (``avg-fuzzy``, ``opt-fuzzy``): p = Kp·e + Ki·∫e + Kd·ė with
   Kp = (Kp0 + ΔKp·qp)·f, Ki = (Ki0 + ΔKi·qi)·f, Kd = (Kd0 + ΔKd·qd)·f, where
   (ΔKp, ΔKi, ΔKd) = ``fuzzy.get_surface()(Ke·e, Kec·ė)`` (the 49-rule system,
@@ -142,7 +143,7 @@ towing-force correction is what brings the NLG force from ≈ 100 kN (no tug bra
 12–13 kN (the paper's F_tol alone) to 3–6 kN (standard, seed 1; ``aeotts reproduce``,
 variants ``consistent-as-published`` and ``consistent``). With the paper's own Eq. 6 split
 (preset ``paper-model``: the nose-gear load on the front axle, rear axle 21 kN) the
-average split overloads the rear axle and the optimized one wins by 56–79 % in the
+average split overloads the rear axle and the optimized one wins by 57–76 % in the
 standard condition over five seeds (tests/test_control.py, tests/test_study.py).
 
 Cost: one call of :meth:`FollowUpController.step` is Python floats only (two
@@ -174,6 +175,37 @@ GAINS_FILE = Path(__file__).resolve().parent / "data_pi_gains.toml"
 def load_gains(path: str | Path = GAINS_FILE) -> dict[str, Any]:
     """The tuned gains (``[gains]`` and ``[experiment]`` of the TOML data file)."""
     out = dict(_load_gains_cached(str(Path(path).resolve())))
+    out["experiment"] = dict(out["experiment"])
+    return out
+
+
+_TUNED: dict[str, dict[str, Any]] = {}
+"""Experiments run in this process, by :func:`aeotts_mj.tune.inputs_digest`."""
+
+
+def gains_for(params: Params) -> dict[str, Any]:
+    """The Ziegler–Nichols gains of ``params``' own experiment (:mod:`aeotts_mj.tune`).
+
+    The data file's if it was tuned on exactly this experiment (its ``inputs_digest``: the
+    default preset), else the experiment run now (0.1 s, once per process and experiment):
+    another load split, brake, tyre, time step or control rate gets its own gains.
+
+    Raises
+    ------
+    ParamError
+        If the experiment finds no ultimate gain for these parameters.
+    """
+    from . import tune
+    key = tune.inputs_digest(params)
+    g = load_gains()
+    if g["experiment"].get("inputs_digest") == key:
+        return g
+    if key not in _TUNED:
+        try:
+            _TUNED[key] = tune.run_ziegler_nichols(params)
+        except RuntimeError as exc:
+            raise ParamError(f"cannot tune the PI slip loop for these parameters: {exc}") from None
+    out = dict(_TUNED[key])
     out["experiment"] = dict(out["experiment"])
     return out
 
@@ -537,7 +569,7 @@ class FollowUpController:
     period : float
         Control period [s].
     gains : dict, optional
-        Tuned gains (default :func:`load_gains`).
+        Tuned gains (default :func:`gains_for`: the ZN experiment of ``params``).
     surface : callable, optional
         Fuzzy surface ``(e_n, ec_n) -> (ΔKp, ΔKi, ΔKd)`` (default ``fuzzy.get_surface()``).
     ft_correction : bool, optional
@@ -561,7 +593,7 @@ class FollowUpController:
         if dist not in ("average", "optimized"):
             raise ValueError(f"distribution must be 'average' or 'optimized', got {dist!r}")
         self.optimized = dist == "optimized"
-        g = load_gains() if gains is None else gains
+        g = gains_for(params) if gains is None else gains
         self.gains = g
         self.loops = (slip_loop(kind, params, period, g, surface), slip_loop(kind, params, period, g, surface))
         self.params = params

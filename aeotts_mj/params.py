@@ -283,8 +283,10 @@ class EstimatorParams:
 class ControlParams:
     """Follow-up braking control (paper §3.2): the controllers' tuning constants.
 
-    The PI gains are not parameters: they are the result of the Ziegler-Nichols experiment
-    (``aeotts tune``), stored with how they were obtained in ``aeotts_mj/data_pi_gains.toml``.
+    The PI gains are not parameters: they are the result of the parameter set's own
+    Ziegler-Nichols experiment (``aeotts tune``; ``control.gains_for``), stored with how they
+    were obtained in ``aeotts_mj/data_pi_gains.toml`` for the default preset and run once per
+    process for any other.
     The reasoning behind the fields below is set out at length in ``control.py``'s module
     docstring.
     """
@@ -331,8 +333,8 @@ class ControlParams:
     slip_filter_tau: float = P(0.02, "s", "chosen: time constant of the first-order low-pass filter on the "
                                "measured slip (the wheel-speed noise of 0.02 rad/s is a slip noise of "
                                "0.008/v); part of the loop the Ziegler-Nichols experiment tunes (tune.py "
-                               "applies it and data_pi_gains.toml records it: rerun 'aeotts tune --write' "
-                               "after changing it); 0 switches it off. Measured (truth-state estimator, "
+                               "applies it; a changed value gets its own experiment, control.gains_for); "
+                               "0 switches it off. Measured (truth-state estimator, "
                                "standard, rate term only): peak Ft of avg-pi 15.5 kN without it, 8.7 kN with it",
                                check="nonnegative")
     fuzzy_kd_td: float = P(0.125, "-", "Ziegler-Nichols PID rule Td = Tu/8 on the ZN PI gain: the fuzzy PID's "

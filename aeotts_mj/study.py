@@ -443,12 +443,13 @@ def class_c_attribution(attribution: dict[tuple[str, str, int], dict],
             red.append(100.0 * (1.0 - opt[-1] / worse[-1]))
             air.append(m["opt-fuzzy"].get("tug_rear_airborne_pct", math.nan))
         rows.append({"rough_under": who, "seeds": list(SPREAD_SEEDS), "opt_peak_N": opt,
-                     "opt_peak_median_N": float(np.median(opt)), "worse_other_peak_N": worse,
+                     "opt_peak_median_N": float(np.median(opt)), "opt_peak_mean_N": float(np.mean(opt)),
+                     "worse_other_peak_N": worse,
                      "worse_other_peak_median_N": float(np.median(worse)), "reduction_pct": red,
                      "reduction_median_pct": float(np.median(red)), "opt_tug_rear_airborne_pct": air})
     std = [spread[(HEADLINE, "standard", "opt-fuzzy", sd)]["peak_nlg_force_N"] for sd in SPREAD_SEEDS]
     return {"variant": HEADLINE, "rows": rows, "standard_opt_peak_N": std,
-            "standard_opt_peak_median_N": float(np.median(std))}
+            "standard_opt_peak_median_N": float(np.median(std)), "standard_opt_peak_mean_N": float(np.mean(std))}
 
 
 def _attribution_markdown(att: dict[str, Any]) -> list[str]:
@@ -458,13 +459,15 @@ def _attribution_markdown(att: dict[str, Any]) -> list[str]:
          "vehicle's wheels roll on the level runway). Peaks in kN; reduction: opt-fuzzy against the worse "
          "of the other two methods (target ≥ 50 %). For reference, opt-fuzzy's peak in the standard "
          "condition (class A under both): " + ", ".join(f"{x / 1e3:.1f}" for x in att["standard_opt_peak_N"])
-         + f" kN (median {att['standard_opt_peak_median_N'] / 1e3:.1f}).", "",
-         "| roughness under | opt-fuzzy peak per seed | median | worse other method, median | "
+         + f" kN (median {att['standard_opt_peak_median_N'] / 1e3:.1f}, mean "
+         f"{att['standard_opt_peak_mean_N'] / 1e3:.1f}).", "",
+         "| roughness under | opt-fuzzy peak per seed | median / mean | worse other method, median | "
          "reduction per seed (%) | median | tug rear wheel airborne, opt-fuzzy (%) |",
          "|---|---|---|---|---|---|---|"]
     for r in att["rows"]:
         L.append(f"| {r['rough_under']} | " + ", ".join(f"{x / 1e3:.1f}" for x in r["opt_peak_N"])
-                 + f" | {r['opt_peak_median_N'] / 1e3:.1f} | {r['worse_other_peak_median_N'] / 1e3:.1f} | "
+                 + f" | {r['opt_peak_median_N'] / 1e3:.1f} / {r['opt_peak_mean_N'] / 1e3:.1f} | "
+                 f"{r['worse_other_peak_median_N'] / 1e3:.1f} | "
                  + ", ".join(f"{x:.0f}" for x in r["reduction_pct"]) + f" | {r['reduction_median_pct']:.0f} | "
                  + ", ".join(f"{x:.0f}" for x in r["opt_tug_rear_airborne_pct"]) + " |")
     return L + [""]
@@ -681,9 +684,10 @@ in the project README ("Modelling decisions").
   {c_pub_med:.0f} %, seed spread above) and {c_fb_min:.0f}-{c_fb_max:.0f} % with the Ft feedback
   (median {c_fb_med:.0f} %), against the paper's 53 %. Putting the roughness under one
   vehicle only (the attribution table above) says whose ride it is: under the tug only,
-  opt-fuzzy's median peak is {a_tug:.1f} kN against {a_both:.1f} kN under both, and the median
-  reduction {r_tug:.0f} %; under the aircraft only (the tug on a level runway) the peak is
-  {a_ac:.1f} kN, near the standard condition's {a_std:.1f} kN, and the reduction {r_ac:.0f} %.
+  opt-fuzzy's peak is {a_tug:.1f} kN on the mean of the seeds against {a_both:.1f} kN under
+  both, and the median reduction {r_tug:.0f} %; under the aircraft only (the tug on a level
+  runway) the peak is {a_ac:.1f} kN, as in the standard condition ({a_std:.1f} kN), and the
+  reduction {r_ac:.0f} %.
   Tyres damped at 5 % of critical (variant `paper-model+damped-tyres`) cut the rear
   wheel's airborne time from {air_1:.0f} % to {air_d:.0f} % and opt-fuzzy's class-C peak from
   {c_peak:.1f} to {c_peak_d:.1f} × 1e4 N, but leave the reduction at {c_red_d:.0f} % (seed
@@ -738,9 +742,9 @@ def _explanations(summary: dict) -> str:
                   and r["noise_scale"] == 0.0)
     att = {r["rough_under"]: r for r in summary["class_c_attribution"]["rows"]}
     return EXPLANATIONS.format(
-        a_both=att["both"]["opt_peak_median_N"] / 1e3, a_tug=att["tug"]["opt_peak_median_N"] / 1e3,
-        a_ac=att["aircraft"]["opt_peak_median_N"] / 1e3,
-        a_std=summary["class_c_attribution"]["standard_opt_peak_median_N"] / 1e3,
+        a_both=att["both"]["opt_peak_mean_N"] / 1e3, a_tug=att["tug"]["opt_peak_mean_N"] / 1e3,
+        a_ac=att["aircraft"]["opt_peak_mean_N"] / 1e3,
+        a_std=summary["class_c_attribution"]["standard_opt_peak_mean_N"] / 1e3,
         r_tug=att["tug"]["reduction_median_pct"], r_ac=att["aircraft"]["reduction_median_pct"],
         thr=0.1 * head["peak_nlg_force_N"] / 1e3, rate1=rate1, rate2=rate2, floor1=floor1,
         m1_pm=_meets_phrase(meets[_grid_key(pm, rate1)]), m1_c=_meets_phrase(meets[_grid_key(dflt, rate1)]),

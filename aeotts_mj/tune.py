@@ -59,13 +59,25 @@ Regenerating the data file: :func:`write_gains_file` (``python -m aeotts_mj.tune
 ``aeotts tune`` prints the same result. The file is date-free, so an unchanged model
 regenerates it byte for byte (tested).
 
+Which gains a controller gets (:func:`aeotts_mj.control.gains_for`): the file records the
+digest of everything its experiment depends on (:func:`experiment_inputs`: the rig with
+the rear wheel's static load, the tug tyre, the tug brake, the slip filter, the
+experiment's constants). A parameter set with the same digest (the default preset) uses
+the file; any other (another load split, brake, tyre, time step or control rate) has
+its own experiment run once per process, as the paper tunes its PI on its own model.
+
 Result with the paper preset (``data_pi_gains.toml``): Ku = 8.25e8 Pa per unit slip,
 Tu = 0.02 s (two control periods: the sampled loop first loses stability at the Nyquist
 frequency, the brake's lag being the only slow element), Kp = 3.71e8 Pa, Ki = 2.23e10 Pa/s.
+With the paper's own load split (preset ``paper-model``, rear wheel 21.5 kN instead of
+41.4 kN): Ku = 5.73e8 Pa, Tu = 0.024 s, Kp = 2.58e8 Pa, Ki = 1.30e10 Pa/s.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -163,6 +175,25 @@ def rig_from_params(params: Params) -> tuple[Rig, Any]:
     rig = Rig(R=t.wheel_radius, J=t.wheel_inertia, F_n=F_n, v=ZN_SPEED, scale=ZN_SCALE,
               dt=params.sim.timestep, substeps=params.sim.control_substeps)
     return rig, params.tug_tire
+
+
+def experiment_inputs(params: Params) -> dict[str, Any]:
+    """Everything the experiment's result depends on, from ``params`` and this module:
+    the rig (with the rear wheel's static load), the tug tyre, the tug brake's fields
+    (``brakes.tug_*``), ``control.slip_filter_tau``, the ``ZN_*`` constants and
+    :data:`TUNE_VERSION`."""
+    rig, tp = rig_from_params(params)
+    b = params.brakes
+    return {"tune_version": TUNE_VERSION, "rig": dataclasses.asdict(rig), "tug_tire": dataclasses.asdict(tp),
+            "brake": {f.name: getattr(b, f.name) for f in dataclasses.fields(b) if f.name.startswith("tug_")},
+            "slip_filter_tau": params.control.slip_filter_tau,
+            "constants": {k: v for k, v in sorted(globals().items()) if k.startswith("ZN_")}}
+
+
+def inputs_digest(params: Params) -> str:
+    """A short SHA-256 digest of :func:`experiment_inputs` (equal inputs, equal digest)."""
+    text = json.dumps(experiment_inputs(params), sort_keys=True, allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 
 def operating_point(rig: Rig, tp) -> tuple[float, float, float, float]:
@@ -383,6 +414,7 @@ def run_ziegler_nichols(params: Params, reduced: bool = False) -> dict[str, Any]
             "slip_filter_tau_s": float(params.control.slip_filter_tau),
             "control_period_s": rig.dt * rig.substeps,
             "criterion": "growth ratio = 1: largest half-cycle amplitude in the 2nd half of the window / first swing",
+            "inputs_digest": inputs_digest(params),
         },
     }
 

@@ -385,7 +385,7 @@ def test_distribution_does_not_matter_with_the_printed_geometry(standard_runs):
     ratios opt-fuzzy/avg-fuzzy 0.99, 1.00, 0.99, 1.06, 0.96 (seeds 1-5); the reduction
     against the worse method then depends on the PI loop alone (49, 0, 32, 44, 4 %). The
     10 % bound fails if the distribution starts to matter (with the paper-model split the
-    ratios are 0.29, 0.20, 0.54 in the standard, wet, class C conditions, tests below)."""
+    ratios are 0.22, 0.29, 0.59 in the standard, wet, class C conditions, tests below)."""
     m = {k: standard_runs[k].metrics()["peak_nlg_force_N"] for k in ("avg-fuzzy", "opt-fuzzy")}
     assert abs(m["opt-fuzzy"] / m["avg-fuzzy"] - 1.0) < 0.10
 
@@ -435,7 +435,8 @@ def test_paper_load_split_reproduces_the_ranking():
     the light rear axle for more than it can carry, and item 6 holds. Measured with three
     estimator revisions: peaks (avg-pi, avg-fuzzy, opt-fuzzy) 28.0, 20.3, 7.9 kN (72 %),
     38.3, 29.5, 7.6 kN (80 %) and 42.6, 35.7, 7.6 kN (82 %); RMS 11.0, 8.8, 3.2 to 13.4,
-    12.7, 3.2 kN."""
+    12.7, 3.2 kN; with the split's own ZN gains (control.gains_for: tuned at its 21.5 kN
+    rear wheel) 45.6, 37.0, 8.3 kN (82 %), RMS 14.6, 12.5, 3.2 kN."""
     _check_item6(_paper_split_runs("standard"), 0.5)
 
 
@@ -443,8 +444,9 @@ def test_paper_load_split_reproduces_the_ranking():
 @pytest.mark.parametrize("condition, min_reduction", [("wet", 0.5), ("class-c", 0.35)])
 def test_paper_load_split_ranking_other_conditions(condition, min_reduction):
     # measured with three estimator revisions: wet 66 %, 70 %, 69 % (opt-fuzzy 6.4–6.5 kN);
-    # class C 55 %, 43 %, 55 % (opt-fuzzy 17.8–19.6 kN against 29–43 kN): on the rough runway
-    # the reduction moves with the estimator, so class C asks for 35 %
+    # class C 55 %, 43 %, 55 % (opt-fuzzy 17.8–19.6 kN against 29–43 kN); with the split's own
+    # ZN gains wet 73 % (5.1 kN), class C 57 % (19.4 kN against 45.3 kN): on the rough runway
+    # the reduction moves with the estimator and the gains, so class C asks for 35 %
     _check_item6(_paper_split_runs(condition), min_reduction)
 
 

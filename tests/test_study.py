@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from aeotts_mj import study
@@ -88,17 +89,17 @@ def test_opt_fuzzy_lowest_for_every_seed(summary, variant, condition):
                                                 ("paper-model+ft-feedback", "class-c")])
 def test_median_reduction_at_least_half(summary, variant, condition):
     """Issue 7's 50 %, on the median of five runways and noise sequences. Measured medians:
-    65, 67 % (as published, standard and wet), 73, 81, 53 % (with the Ft feedback)."""
+    62, 56 % (as published, standard and wet), 76, 76, 53 % (with the Ft feedback)."""
     assert _spread(summary, variant, condition)["reduction_median_pct"] >= 50.0
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "measured median 46 % over seeds 1-5 (46, 43, 47, 26, 54 %): on class C the tug's axle loads swing "
-    "with the runway (its lightly loaded rear wheel airborne 20-68 % of the stop) and the methods as "
+    "measured median 47 % over seeds 1-5 (43, 49, 49, 45, 47 %): on class C the tug's axle loads swing "
+    "with the runway (its lightly loaded rear wheel airborne 21-68 % of the stop) and the methods as "
     "published, a feed-forward of the aircraft's force, cannot hold the tug's achieved braking force "
     "on the demand; damping the tyres at 5 % of critical halves the airborne time but leaves the "
-    "median at 47 %; with the Ft feedback the median is 53 % (test above); with the tug on a level "
-    "runway, the roughness under the aircraft only, it is 57 % (test_class_c_target_holds_with_the_tug_on_"
+    "median at 43 %; with the Ft feedback the median is 53 % (test above); with the tug on a level "
+    "runway, the roughness under the aircraft only, it is 54 % (test_class_c_target_holds_with_the_tug_on_"
     "a_level_runway)"))
 def test_median_reduction_as_published_class_c(summary):
     assert _spread(summary, "paper-model", "class-c")["reduction_median_pct"] >= 50.0
@@ -106,7 +107,7 @@ def test_median_reduction_as_published_class_c(summary):
 
 def test_class_c_reduction_is_still_large(summary):
     """What does hold on class C for every seed: opt-fuzzy at least a fifth below the worse
-    other method (measured at least 26 % as published and 38 % with the Ft feedback)."""
+    other method (measured at least 43 % as published and 30 % with the Ft feedback)."""
     for variant in study.SPREAD_VARIANTS:
         assert min(_spread(summary, variant, "class-c")["reduction_pct"]) >= 20.0, variant
 
@@ -122,32 +123,32 @@ def test_attribution_both_is_the_seed_spread(summary):
 
 
 def test_class_c_force_is_the_tugs_ride(summary):
-    """With the roughness under the tug only, opt-fuzzy's median class-C peak stays within
-    15 % of the one under both (measured 51.4 against 53.2 kN); under the aircraft only, the
-    tug on a level runway, it falls to that of the standard condition (class A under both)
-    within 30 % (measured 21.3 against 19.6 kN; the standard medians move by 10-20 kN from
-    seed to seed, hence 30 %), and below 60 % of the one under both (measured 40 %)."""
-    both, tug, ac = (_attr(summary, w)["opt_peak_median_N"] for w in ("both", "tug", "aircraft"))
-    std = summary["class_c_attribution"]["standard_opt_peak_median_N"]
-    assert abs(tug / both - 1.0) <= 0.15, (tug, both)
-    assert abs(ac / std - 1.0) <= 0.30, (ac, std)
+    """opt-fuzzy's class-C peak, on the mean of seeds 1-5 (a median of five moves by a
+    fifth with one seed): with the roughness under the tug only it stays at least 85 % of the
+    one under both (measured 107 %); under the aircraft only, the tug on a level runway, it
+    is at most 60 % of it (measured 42 %) and within 30 % of the standard condition's (class
+    A under both; measured -1 %; single seeds there range 16-30 kN)."""
+    both, tug, ac = (_attr(summary, w)["opt_peak_mean_N"] for w in ("both", "tug", "aircraft"))
+    std = summary["class_c_attribution"]["standard_opt_peak_mean_N"]
+    assert tug >= 0.85 * both, (tug, both)
     assert ac <= 0.6 * both, (ac, both)
+    assert abs(ac / std - 1.0) <= 0.30, (ac, std)
 
 
 def test_tug_on_a_level_runway_never_hops(summary):
-    """The rear wheel's 20-68 % airborne on class C is the runway under the tug: on a level
+    """The rear wheel's 21-68 % airborne on class C is the runway under the tug: on a level
     runway it stays on the ground through every braking stop (measured 0 % on all seeds)."""
     assert _attr(summary, "aircraft")["opt_tug_rear_airborne_pct"] == [0.0] * len(study.SPREAD_SEEDS)
 
 
 def test_class_c_target_holds_with_the_tug_on_a_level_runway(summary):
     """Issue 7's 50 % on class C, as published, once the tug's ride is taken off the runway
-    (median of seeds 1-5, measured 57 %): what misses it is the tug's ride."""
+    (median of seeds 1-5, measured 54 %): what misses it is the tug's ride."""
     assert _attr(summary, "aircraft")["reduction_median_pct"] >= 100.0 * study.PEAK_REDUCTION_TARGET
 
 
 def test_estimator_error_at_the_extrema_every_seed(summary):
-    """Issue 7's 2.7 % in the standard case for each of the five seeds (measured 0.3-1.6 %)."""
+    """Issue 7's 2.7 % in the standard case for each of the five seeds (measured 0.1-1.5 %)."""
     errs = _spread(summary, "paper-model", "standard")["est_largest_extrema_error_pct"]
     assert max(errs) <= study.PAPER_EST_ERROR_PCT, errs
 
@@ -176,15 +177,18 @@ def test_requirement_grid_at_the_chosen_sensors_is_the_seed_spread(summary, pape
 def test_requirement_grid_separates_noise_and_step(summary, paper, variant):
     """The estimator's error at the extrema has a sensor-noise part and a step part: at
     either rate the noise-free worst seed is below the one at the chosen noise, and without
-    noise the doubled rate is below the base rate (first order in the step,
-    tests/test_estimator.py). Measured worst seeds (%), noise-free / chosen noise:
-    paper-model 5.0 / 15.8 at 100 Hz, 1.4 / 14.2 at 200 Hz; consistent 2.8 / 23.3 and
-    1.5 / 15.4. Each comparison has a margin of at least 1.8 ×, far above the run-to-run
-    change of the worst extremum that a model change brings (a few tenths of a percent)."""
+    noise the median seed at the doubled rate is below the base rate's (first order in the
+    step, tests/test_estimator.py). Measured worst seeds (%), noise-free / chosen noise:
+    paper-model 2.5 / 8.2 at 100 Hz, 2.3 / 22.6 at 200 Hz; consistent 2.8 / 23.3 and
+    1.3 / 15.4; noise-free medians 1.6 against 0.6 % (paper-model) and 2.2 against 0.7 %
+    (consistent). Each comparison has a margin of at least 2.7 ×. The step part is compared
+    on the median: each rate has its own ZN gains, so the runs differ in their trajectories
+    too, and one seed's worst extremum moves with them (paper-model: 2.5 and 2.3 %)."""
     r1, r2 = (paper.estimator.rate * f for f in study.REQUIREMENT_RATE_FACTORS)
     for rate in (r1, r2):
         assert _req(summary, variant, rate, 0.0)["max_pct"] < _req(summary, variant, rate, 1.0)["max_pct"], rate
-    assert _req(summary, variant, r2, 0.0)["max_pct"] < _req(summary, variant, r1, 0.0)["max_pct"]
+    med = [float(np.median(_req(summary, variant, r, 0.0)["est_peak_force_error_pct"])) for r in (r1, r2)]
+    assert med[1] < med[0], med
 
 
 def test_requirement_table_in_the_report(summary, paper):
@@ -212,8 +216,8 @@ def test_every_method_far_below_none_with_feedback(summary):
 
 def test_estimator_error_at_the_extrema(summary):
     """Issue 7: the estimator's worst error at the force extrema at most 2.7 % in the
-    standard case, measured as the paper measures it (its three extrema). Measured 0.98 % at
-    seed 1 with the low-noise accelerometer; 2.7 % with the consumer one (next test)."""
+    standard case, measured as the paper measures it (its three extrema). Measured 0.94 % at
+    seed 1 with the low-noise accelerometer; 2.3 % with the consumer one (next test)."""
     c = _claims(summary, study.HEADLINE)[("standard", "estimator error at the three largest force extrema at "
                                                       "most 2.7 % (paper: 1.6, 1.2, 2.7 %)")]
     assert c["holds"], c
@@ -226,7 +230,7 @@ def _case(summary, variant, condition, controller):
 
 def test_the_accelerometer_sets_the_estimator_accuracy(summary):
     """The consumer accelerometer (290 µg/√Hz, 3.9 times the noise) makes the force estimate
-    worse: measured RMS error 96 N against 189 N and 1.0 % against 2.8 % at the extrema."""
+    worse: measured RMS error 90 N against 179 N and 0.9 % against 2.3 % at the extrema."""
     low = _case(summary, "paper-model", "standard", "opt-fuzzy")
     consumer = _case(summary, "paper-model+consumer-accelerometer", "standard", "opt-fuzzy")
     assert low["est_force_rmse_N"] < 0.75 * consumer["est_force_rmse_N"]
@@ -249,8 +253,9 @@ def test_damped_tyres_variant_is_five_percent_of_critical():
 
 def test_damped_tyres_do_not_bring_class_c_to_half(summary):
     """Measured: with 5 % damping the tug's rear wheel is airborne half as often and every
-    method's class-C peak falls, but the reduction stays below 50 % (47 % at seed 1; seeds
-    1-5: 46-54 %, median 47 %): the light tyre damping is not what keeps class C short."""
+    method's class-C peak falls, but the reduction stays below 50 % (38 % at seed 1 against
+    43 % undamped; seeds 1-5: 36-67 %, median 43 %): the light tyre damping is not what keeps
+    class C short."""
     c = _claims(summary, "paper-model+damped-tyres")[("class-c", "peak reduced by at least 50 % against the "
                                                                   "worse other method (paper: 53-69 %)")]
     pub = _claims(summary, "paper-model")[("class-c", "peak reduced by at least 50 % against the worse other "

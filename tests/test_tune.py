@@ -116,3 +116,27 @@ def test_write_gains_file(tmp_path):
     res = tune.write_gains_file(PARAMS, path)
     assert control.load_gains(path)["ultimate_gain"] == res["ultimate_gain"]
     assert path.read_text(encoding="utf-8") == tune.GAINS_FILE.read_text(encoding="utf-8")   # regenerates the shipped file
+
+
+def test_gains_file_is_the_default_presets_experiment(shipped):
+    """The shipped file records the digest of the experiment it ran: the default preset's."""
+    assert shipped["experiment"]["inputs_digest"] == tune.inputs_digest(PARAMS)
+
+
+def test_gains_follow_the_parameter_set():
+    """Another parameter set gets the gains of its own experiment (the paper tunes its PI on
+    its own model): the default preset the file's, the paper's load split (rear wheel 21 kN
+    at rest instead of 41 kN) its own, tuned at its own rear-wheel load; a change that the
+    experiment does not see (sensor noise) keeps the digest, one that it does (brake lag)
+    changes it."""
+    from aeotts_mj.model import statics
+    from aeotts_mj.params import set_dotted
+    assert control.gains_for(PARAMS) == control.load_gains()
+    pm = preset("paper-model")
+    g = control.gains_for(pm)
+    assert g["experiment"]["normal_load_N"] == statics(pm).tug_rear != control.load_gains()["experiment"]["normal_load_N"]
+    fresh = tune.run_ziegler_nichols(pm)
+    assert (g["kp"], g["ki"], g["ultimate_period_s"]) == (fresh["kp"], fresh["ki"], fresh["ultimate_period_s"])
+    assert control.make_controller("avg-pi", pm, 0.01).loops[0].k0 == (g["kp"], g["ki"], 0.0)
+    assert tune.inputs_digest(set_dotted(PARAMS, "sensors.wheel_speed_noise_std", 0.0)) == tune.inputs_digest(PARAMS)
+    assert tune.inputs_digest(set_dotted(PARAMS, "brakes.tug_time_constant", 0.03)) != tune.inputs_digest(PARAMS)
