@@ -80,6 +80,17 @@ def test_bad_parameter_files(tmp_path, toml, needle):
     assert needle in _one_line_error(aeotts("info", "--params", str(f)))
 
 
+def test_untunable_brake_is_one_line(tmp_path):
+    """A brake so weak that the slip loop never oscillates has no Ziegler-Nichols gains: the
+    run says so in one line, exit 2, and writes nothing."""
+    f = tmp_path / "p.toml"
+    f.write_text("[brakes]\ntug_torque_gain = 1e-7\n")
+    out = tmp_path / "out"
+    line = _one_line_error(aeotts("run", "--params", str(f), "--quiet", "--out", str(out)))
+    assert "cannot tune the PI slip loop" in line and "no sustained oscillation" in line
+    assert not out.exists()
+
+
 def test_missing_parameter_file(tmp_path):
     assert "not found" in _one_line_error(aeotts("info", "--params", str(tmp_path / "nope.toml")))
 
