@@ -153,7 +153,8 @@ def cmd_reproduce(args) -> int:
     obj = {"out": summary["out"], "wall_time_s": summary["wall_time_s"], "jobs": summary["jobs"],
            "claims": summary["claims"], "tables": summary["tables"], "seed_spread": summary["seed_spread"],
            "estimator_requirement": summary["estimator_requirement"],
-           "class_c_attribution": summary["class_c_attribution"]}
+           "class_c_attribution": summary["class_c_attribution"],
+           "brake_lag_requirement": summary["brake_lag_requirement"]}
     if args.json:
         _emit(obj, True, _kv_text)
     else:

@@ -163,6 +163,30 @@ def attribution_variants() -> list[tuple[Variant, str]]:
     return out
 
 
+BRAKE_LAGS = (0.03, 0.02)
+"""Tug brake time constants [s] of the brake-lag requirement, against the chosen
+``BrakeParams.tug_time_constant`` (50 ms): the headline variant in every condition, the
+three methods, every seed of :data:`SPREAD_SEEDS`, each lag with its own Ziegler-Nichols
+gains (``control.gains_for``). 30 ms is the fast end of vehicle hydraulics (30-80 ms),
+20 ms an electro-hydraulic or electromechanical brake. It measures what issue 7's 50 %
+takes of the brake."""
+
+
+def brake_lag_variants(params: Params) -> list[tuple[Variant, float]]:
+    """``(variant, lag [s])`` of the brake-lag requirement: each of :data:`BRAKE_LAGS` other
+    than the lag of ``params`` (whose cases are the seed spread's)."""
+    head = {v.name: v for v in VARIANTS}[HEADLINE]
+    out = []
+    for lag in BRAKE_LAGS:
+        if lag == params.brakes.tug_time_constant:
+            continue
+        over = {g: dict(fields) for g, fields in head.overrides.items()}
+        over.setdefault("brakes", {})["tug_time_constant"] = lag
+        out.append((Variant(f"{HEADLINE}+brake-lag-{lag * 1e3:g}ms", over,
+                            f"{HEADLINE} with a tug brake lag of {lag * 1e3:g} ms"), lag))
+    return out
+
+
 def requirement_variants(params: Params) -> list[tuple[Variant, str, float, float]]:
     """The cases of the estimator-requirement grid (standard, opt-fuzzy, every seed of
     :data:`SPREAD_SEEDS`): ``(variant, base variant name, rate [Hz], noise scale)``, each
@@ -273,10 +297,14 @@ def reproduce(params: Params, out: Path, jobs: int = 0, seed: int = 1, record: b
     attr = {v.name: who for v, who in attribution_variants()}
     tasks += [(params, v, "class-c", k, sd, None, False) for v, _ in attribution_variants() for k in METHODS
               for sd in SPREAD_SEEDS]
+    lags = {v.name: lag for v, lag in brake_lag_variants(params)}
+    tasks += [(params, v, c, k, sd, None, False) for v, _ in brake_lag_variants(params) for c in CONDITIONS
+              for k in METHODS for sd in SPREAD_SEEDS]
     results: dict[tuple[str, str, str], CaseResult] = {}
     spread: dict[tuple[str, str, str, int], dict] = {}
     requirement: dict[tuple[str, float, float, int], dict] = {}
     attribution: dict[tuple[str, str, int], dict] = {}
+    braking: dict[tuple[float, str, str, int], dict] = {}
 
     def collect(r: CaseResult) -> None:
         if r.variant in req:
@@ -284,6 +312,9 @@ def reproduce(params: Params, out: Path, jobs: int = 0, seed: int = 1, record: b
             return
         if r.variant in attr:
             attribution[(attr[r.variant], r.controller, int(r.metrics["seed"]))] = r.metrics
+            return
+        if r.variant in lags:
+            braking[(lags[r.variant], r.condition, r.controller, int(r.metrics["seed"]))] = r.metrics
             return
         if int(r.metrics["seed"]) == seed:
             results[(r.variant, r.condition, r.controller)] = r
@@ -320,6 +351,7 @@ def reproduce(params: Params, out: Path, jobs: int = 0, seed: int = 1, record: b
     summary["seed_spread"] = seed_spread(spread)
     summary["estimator_requirement"] = estimator_requirement(requirement, params)
     summary["class_c_attribution"] = class_c_attribution(attribution, spread)
+    summary["brake_lag_requirement"] = brake_lag_requirement(braking, spread, params)
     summary["seed"] = seed
     from .presets import compare, compare_markdown
     summary["preset_comparison_md"] = compare_markdown(compare())
@@ -395,6 +427,14 @@ def summarise(results: dict, wall: float, jobs: int) -> dict[str, Any]:
             "claims": head["claims"], "variants": variants, "wall_time_s": wall, "jobs": jobs}
 
 
+def _reduction(m: dict[str, dict]) -> tuple[float, float, float]:
+    """(opt-fuzzy's peak [N], the worse other method's peak [N], opt-fuzzy's reduction
+    against it [%]) from one seed's case metrics per method ``m``."""
+    opt = m["opt-fuzzy"]["peak_nlg_force_N"]
+    worse = max(m["avg-pi"]["peak_nlg_force_N"], m["avg-fuzzy"]["peak_nlg_force_N"])
+    return opt, worse, 100.0 * (1.0 - opt / worse)
+
+
 def seed_spread(spread: dict[tuple[str, str, str, int], dict]) -> dict[str, Any]:
     """Per spread variant and condition, over :data:`SPREAD_SEEDS`: opt-fuzzy's peak
     reduction against the worse other method, whether opt-fuzzy has the lowest peak and
@@ -408,7 +448,7 @@ def seed_spread(spread: dict[tuple[str, str, str, int], dict]) -> dict[str, Any]
                 m = {k: spread[(vn, cond, k, sd)] for k in METHODS}
                 pk = {k: m[k]["peak_nlg_force_N"] for k in METHODS}
                 rms = {k: m[k]["rms_nlg_force_N"] for k in METHODS}
-                red.append(100.0 * (1.0 - pk["opt-fuzzy"] / max(pk["avg-pi"], pk["avg-fuzzy"])))
+                red.append(_reduction(m)[2])
                 lowest_peak.append(pk["opt-fuzzy"] < min(pk["avg-pi"], pk["avg-fuzzy"]))
                 lowest_rms.append(rms["opt-fuzzy"] < min(rms["avg-pi"], rms["avg-fuzzy"]))
                 est3.append(m["opt-fuzzy"].get("est_largest_extrema_error_pct", math.nan))
@@ -437,10 +477,10 @@ def class_c_attribution(attribution: dict[tuple[str, str, int], dict],
         for sd in SPREAD_SEEDS:
             m = {k: spread[(HEADLINE, "class-c", k, sd)] if who == "both" else attribution[(who, k, sd)]
                  for k in METHODS}
-            pk = {k: m[k]["peak_nlg_force_N"] for k in METHODS}
-            opt.append(pk["opt-fuzzy"])
-            worse.append(max(pk["avg-pi"], pk["avg-fuzzy"]))
-            red.append(100.0 * (1.0 - opt[-1] / worse[-1]))
+            o, w, r = _reduction(m)
+            opt.append(o)
+            worse.append(w)
+            red.append(r)
             air.append(m["opt-fuzzy"].get("tug_rear_airborne_pct", math.nan))
         rows.append({"rough_under": who, "seeds": list(SPREAD_SEEDS), "opt_peak_N": opt,
                      "opt_peak_median_N": float(np.median(opt)), "opt_peak_mean_N": float(np.mean(opt)),
@@ -450,6 +490,56 @@ def class_c_attribution(attribution: dict[tuple[str, str, int], dict],
     std = [spread[(HEADLINE, "standard", "opt-fuzzy", sd)]["peak_nlg_force_N"] for sd in SPREAD_SEEDS]
     return {"variant": HEADLINE, "rows": rows, "standard_opt_peak_N": std,
             "standard_opt_peak_median_N": float(np.median(std)), "standard_opt_peak_mean_N": float(np.mean(std))}
+
+
+def brake_lag_requirement(braking: dict[tuple[float, str, str, int], dict],
+                          spread: dict[tuple[str, str, str, int], dict], params: Params) -> dict[str, Any]:
+    """Opt-fuzzy's reduction against the worse other method per tug brake lag and condition
+    over :data:`SPREAD_SEEDS` (headline variant): at the chosen lag of ``params`` from the
+    seed spread, at each of :data:`BRAKE_LAGS` from ``braking[(lag, condition, controller,
+    seed)]``; and the largest lag at which every condition's median meets the target (None
+    if none does)."""
+    chosen = float(params.brakes.tug_time_constant)
+    rows, meets = [], []
+    for lag in [chosen] + [lag for _, lag in brake_lag_variants(params)]:
+        row: dict[str, Any] = {"tug_time_constant_s": lag, "chosen": lag == chosen, "conditions": {}}
+        for cond in CONDITIONS:
+            red, opt = [], []
+            for sd in SPREAD_SEEDS:
+                m = {k: spread[(HEADLINE, cond, k, sd)] if lag == chosen else braking[(lag, cond, k, sd)]
+                     for k in METHODS}
+                o, _, r = _reduction(m)
+                red.append(r)
+                opt.append(o)
+            row["conditions"][cond] = {"reduction_pct": red, "reduction_median_pct": float(np.median(red)),
+                                       "opt_peak_N": opt}
+        if all(c["reduction_median_pct"] >= 100.0 * PEAK_REDUCTION_TARGET for c in row["conditions"].values()):
+            meets.append(lag)
+        rows.append(row)
+    return {"variant": HEADLINE, "seeds": list(SPREAD_SEEDS), "target_pct": 100.0 * PEAK_REDUCTION_TARGET,
+            "rows": rows, "largest_lag_meeting_target_s": max(meets) if meets else None}
+
+
+def _brake_lag_markdown(bl: dict[str, Any]) -> list[str]:
+    L = ["## What issue 7's 50 % takes of the tug's brake", "",
+         f"Variant {bl['variant']}, the three methods, seeds " + ", ".join(map(str, bl["seeds"])) + ": opt-fuzzy's "
+         "peak reduction against the worse other method, median over the seeds (per seed in brackets), in %, "
+         "against the tug brake's first-order lag `brakes.tug_time_constant`; each lag has its own "
+         "Ziegler-Nichols gains. **Bold**: the median meets the target of "
+         f"{bl['target_pct']:.0f} %.", "",
+         "| tug brake lag | " + " | ".join(CONDITIONS) + " |", "|---|" + "---|" * len(CONDITIONS)]
+    for row in bl["rows"]:
+        cells = []
+        for cond in CONDITIONS:
+            c = row["conditions"][cond]
+            txt = f"{c['reduction_median_pct']:.0f} (" + ", ".join(f"{x:.0f}" for x in c["reduction_pct"]) + ")"
+            cells.append(f"**{txt}**" if c["reduction_median_pct"] >= bl["target_pct"] else txt)
+        name = f"{row['tug_time_constant_s'] * 1e3:g} ms" + (" (chosen)" if row["chosen"] else "")
+        L.append(f"| {name} | " + " | ".join(cells) + " |")
+    lag = bl["largest_lag_meeting_target_s"]
+    L += ["", ("* Every condition meets it on the median with a brake lag of at most "
+               f"{lag * 1e3:g} ms." if lag is not None else "* No brake lag of the table meets it in every condition.")]
+    return L + [""]
 
 
 def _attribution_markdown(att: dict[str, Any]) -> list[str]:
@@ -588,8 +678,8 @@ def report_markdown(summary: dict) -> str:
     V = summary["variants"]
     L = ["# aeotts-mj: reproduction of Qi et al. 2025 (Symmetry 17, 2131)", "",
          f"{len(summary['cases'])} cases ({len(V)} variants × 3 conditions × 4 controllers) at seed "
-         f"{summary.get('seed', 1)}, and the seed spread, the class-C attribution and the estimator-requirement "
-         "grid below, "
+         f"{summary.get('seed', 1)}, and the seed spread, the class-C attribution, the brake-lag requirement "
+         "and the estimator-requirement grid below, "
          f"{summary['jobs']} processes, "
          f"{summary['wall_time_s']:.0f} s wall time.", "",
          f"Tables 3 and 4 are the variant **{summary['headline']}**: {V[summary['headline']]['label']}. "
@@ -631,6 +721,8 @@ def report_markdown(summary: dict) -> str:
         L += _spread_markdown(summary["seed_spread"])
     if summary.get("class_c_attribution"):
         L += _attribution_markdown(summary["class_c_attribution"])
+    if summary.get("brake_lag_requirement"):
+        L += _brake_lag_markdown(summary["brake_lag_requirement"])
     if summary.get("estimator_requirement"):
         L += _requirement_markdown(summary["estimator_requirement"])
     L += ["## Why our numbers differ", "", _explanations(summary) if summary.get("seed_spread") else "", ""]
@@ -692,6 +784,9 @@ in the project README ("Modelling decisions").
   wheel's airborne time from {air_1:.0f} % to {air_d:.0f} % and opt-fuzzy's class-C peak from
   {c_peak:.1f} to {c_peak_d:.1f} × 1e4 N, but leave the reduction at {c_red_d:.0f} % (seed
   {seed}): the hops are not what keeps class C short of the target; the tug's ride is.
+  What does bring it there is a faster tug brake (the brake-lag table above): with a lag
+  of {lag_fast:g} ms instead of {lag_chosen:g} ms, and its own ZN gains, the class-C median is
+  {c_fast:.0f} %, and {lag_phrase}.
 * **The estimator's error at the force extrema** depends on the accelerometer, which the
   paper does not specify: with a low-noise part (75 µg/√Hz, the default) the error at the
   three largest extrema of the standard case is {e_min:.1f}-{e_max:.1f} % over {n} seeds
@@ -741,7 +836,15 @@ def _explanations(summary: dict) -> str:
     floor1 = next(r["max_pct"] for r in req["rows"] if r["variant"] == pm and r["rate_hz"] == rate1
                   and r["noise_scale"] == 0.0)
     att = {r["rough_under"]: r for r in summary["class_c_attribution"]["rows"]}
+    bl = summary["brake_lag_requirement"]
+    chosen_row = next(r for r in bl["rows"] if r["chosen"])
+    fast_row = min(bl["rows"], key=lambda r: r["tug_time_constant_s"])
+    lag_ok = bl["largest_lag_meeting_target_s"]
     return EXPLANATIONS.format(
+        lag_chosen=chosen_row["tug_time_constant_s"] * 1e3, lag_fast=fast_row["tug_time_constant_s"] * 1e3,
+        c_fast=fast_row["conditions"]["class-c"]["reduction_median_pct"],
+        lag_phrase=(f"every condition's median meets the 50 % with a lag of at most {lag_ok * 1e3:g} ms"
+                    if lag_ok is not None else "no lag of the table meets the 50 % in every condition"),
         a_both=att["both"]["opt_peak_mean_N"] / 1e3, a_tug=att["tug"]["opt_peak_mean_N"] / 1e3,
         a_ac=att["aircraft"]["opt_peak_mean_N"] / 1e3,
         a_std=summary["class_c_attribution"]["standard_opt_peak_mean_N"] / 1e3,

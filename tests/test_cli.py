@@ -150,8 +150,8 @@ def test_corrupt_mjcf_is_one_line(tmp_path, paper):
 
 def test_reproduce_json_and_refusal_to_overwrite(tmp_path):
     """The main job from the command line: one JSON object (tables, claims, seed spread, the
-    estimator-requirement grid, the class-C attribution) on standard output, the report on disk, and a second run
-    into the same folder refused."""
+    estimator-requirement grid, the class-C attribution, the brake-lag requirement) on
+    standard output, the report on disk, and a second run into the same folder refused."""
     out = tmp_path / "study"
     p = aeotts("reproduce", "--out", str(out), "--jobs", "2", "--no-recordings", "--quiet", "--json", timeout=600)
     assert p.returncode == 0, p.stderr
@@ -161,5 +161,6 @@ def test_reproduce_json_and_refusal_to_overwrite(tmp_path):
     assert set(obj["seed_spread"]) == {"paper-model", "paper-model+ft-feedback"}
     assert obj["estimator_requirement"]["largest_noise_scale_meeting_target"]
     assert [r["rough_under"] for r in obj["class_c_attribution"]["rows"]] == ["both", "tug", "aircraft"]
+    assert obj["brake_lag_requirement"]["rows"][0]["chosen"]
     assert all("holds" in c for c in obj["claims"])
     assert "exists" in _one_line_error(aeotts("reproduce", "--out", str(out), "--quiet"))

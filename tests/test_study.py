@@ -1,7 +1,8 @@
 """The study (aeotts reproduce): its outputs, and the paper's claims checked on the results.
 
 The whole study runs once per module (72 short cases, 72 seed-spread cases, 30 cases of the
-class-C attribution and 100 cases of the estimator-requirement grid, about 40 s on two cores).
+class-C attribution, 90 of the brake-lag requirement and 100 of the estimator-requirement
+grid, about 45 s on two cores).
 """
 
 from __future__ import annotations
@@ -100,7 +101,8 @@ def test_median_reduction_at_least_half(summary, variant, condition):
     "on the demand; damping the tyres at 5 % of critical halves the airborne time but leaves the "
     "median at 43 %; with the Ft feedback the median is 53 % (test above); with the tug on a level "
     "runway, the roughness under the aircraft only, it is 54 % (test_class_c_target_holds_with_the_tug_on_"
-    "a_level_runway)"))
+    "a_level_runway), and with a tug brake lag of 30 ms instead of 50 ms 52 % (test_faster_brake_closes_the_"
+    "class_c_gap)"))
 def test_median_reduction_as_published_class_c(summary):
     assert _spread(summary, "paper-model", "class-c")["reduction_median_pct"] >= 50.0
 
@@ -145,6 +147,42 @@ def test_class_c_target_holds_with_the_tug_on_a_level_runway(summary):
     """Issue 7's 50 % on class C, as published, once the tug's ride is taken off the runway
     (median of seeds 1-5, measured 54 %): what misses it is the tug's ride."""
     assert _attr(summary, "aircraft")["reduction_median_pct"] >= 100.0 * study.PEAK_REDUCTION_TARGET
+
+
+# ------------------------------------------------- what the 50 % takes of the brake
+def _lag_rows(summary):
+    return summary["brake_lag_requirement"]["rows"]
+
+
+def test_brake_lag_chosen_row_is_the_seed_spread(summary, paper):
+    """The row of the chosen lag is the seed spread's headline: the same reductions exactly."""
+    row = next(r for r in _lag_rows(summary) if r["chosen"])
+    assert row["tug_time_constant_s"] == paper.brakes.tug_time_constant
+    for cond in ("standard", "wet", "class-c"):
+        assert row["conditions"][cond]["reduction_pct"] == _spread(summary, study.HEADLINE, cond)["reduction_pct"]
+
+
+def test_faster_brake_closes_the_class_c_gap(summary):
+    """Each faster brake of the table (with its own ZN gains) raises the class-C median by at
+    least 3 points over the chosen 50 ms (measured 47 % at 50 ms, 52 % at 30 ms, 53 % at
+    20 ms), and with the fastest every condition's median meets issue 7's 50 % (measured 70,
+    72, 53 %): the tug's ride on class C is beaten by a brake that follows it."""
+    rows = _lag_rows(summary)
+    chosen = next(r for r in rows if r["chosen"])["conditions"]["class-c"]["reduction_median_pct"]
+    for r in rows:
+        if not r["chosen"]:
+            assert r["conditions"]["class-c"]["reduction_median_pct"] >= chosen + 3.0, r["tug_time_constant_s"]
+    fastest = min(rows, key=lambda r: r["tug_time_constant_s"])
+    assert all(c["reduction_median_pct"] >= 100.0 * study.PEAK_REDUCTION_TARGET
+               for c in fastest["conditions"].values()), fastest
+    assert summary["brake_lag_requirement"]["largest_lag_meeting_target_s"] is not None
+
+
+def test_brake_lag_table_in_the_report(summary):
+    lines = (summary["_out"] / "report.md").read_text().splitlines()
+    i = lines.index("## What issue 7's 50 % takes of the tug's brake")
+    rows = [ln for ln in lines[i:i + 12] if ln.startswith("| ") and " ms" in ln.split("|")[1]]
+    assert len(rows) == 1 + len(study.BRAKE_LAGS)
 
 
 def test_estimator_error_at_the_extrema_every_seed(summary):
