@@ -113,6 +113,10 @@ def cmd_run(args) -> int:
         outputs.append(str(write_recording(result, sim.am, Path(args.rerun))))
     obj = result.metrics()
     obj["outputs"] = outputs
+    gains = getattr(sim.controller, "gains", None)
+    if gains is not None:
+        from .control import gains_provenance
+        obj["pi_gains"] = gains_provenance(gains)
     _emit(obj, args.json, _kv_text)
     return EXIT_OK
 

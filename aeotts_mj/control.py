@@ -210,6 +210,19 @@ def gains_for(params: Params) -> dict[str, Any]:
     return out
 
 
+def gains_provenance(gains: dict[str, Any]) -> dict[str, Any]:
+    """Where a controller's PI gains come from, for ``aeotts run --json``: ``source`` (the
+    data file, or the parameter set's own experiment run in this process), the gains [Pa,
+    Pa/s], the ultimate gain [Pa] and period [s], the wheel load of the experiment [N] and
+    the digest of its inputs."""
+    ex = gains.get("experiment", {})
+    on_file = ex.get("inputs_digest") is not None and ex.get("inputs_digest") == load_gains()["experiment"].get(
+        "inputs_digest")
+    return {"source": "data file" if on_file else "own experiment", "kp_Pa": gains["kp"], "ki_Pa_per_s": gains["ki"],
+            "ultimate_gain_Pa": gains["ultimate_gain"], "ultimate_period_s": gains["ultimate_period_s"],
+            "tuning_load_N": ex.get("normal_load_N"), "inputs_digest": ex.get("inputs_digest")}
+
+
 @functools.lru_cache(maxsize=4)
 def _load_gains_cached(path: str) -> dict[str, Any]:
     p = Path(path)

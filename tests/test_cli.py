@@ -108,6 +108,17 @@ def test_terrain_files(tmp_path):
     assert "nope.bin" in _one_line_error(aeotts("terrain", "check", str(tmp_path / "nope.bin")))
 
 
+def test_run_json_names_the_pi_gains(tmp_path):
+    """A braking run says whose Ziegler-Nichols experiment its PI gains come from: the
+    paper's load split is tuned at its own 21.5 kN rear wheel, not from the data file."""
+    p = aeotts("run", "--preset", "paper-model", "--duration", "0.6", "--json", "--out", str(tmp_path), "--quiet")
+    assert p.returncode == 0, p.stderr
+    g = json.loads(p.stdout)["pi_gains"]
+    assert g["source"] == "own experiment" and g["tuning_load_N"] == pytest.approx(21.5e3, rel=0.01)
+    p = aeotts("run", "--duration", "0.6", "--json", "--out", str(tmp_path), "--quiet")
+    assert json.loads(p.stdout)["pi_gains"]["source"] == "data file"
+
+
 def test_unwritable_output_folder(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
