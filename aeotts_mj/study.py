@@ -88,14 +88,19 @@ class Variant:
         return bool(self.overrides["control"]["ft_correction"])
 
 
-def _v(split: dict, ft_correction: bool, **more: dict) -> dict:
-    """The overrides of a variant: the load split, the feedback switch and more groups,
-    merged field by field (a group given twice keeps the fields of both)."""
+def _merged(*parts: dict) -> dict:
+    """Override tables ``{group: {field: value}}`` merged field by field into a new one (a
+    group given twice keeps the fields of both, the later value winning)."""
     out: dict[str, dict] = {}
-    for part in (split, {"control": {"ft_correction": ft_correction}}, more):
+    for part in parts:
         for group, fields in part.items():
             out.setdefault(group, {}).update(fields)
     return out
+
+
+def _v(split: dict, ft_correction: bool, **more: dict) -> dict:
+    """The overrides of a variant: the load split, the feedback switch and more groups."""
+    return _merged(split, {"control": {"ft_correction": ft_correction}}, more)
 
 
 VARIANTS = (
@@ -156,8 +161,7 @@ def attribution_variants() -> list[tuple[Variant, str]]:
     head = {v.name: v for v in VARIANTS}[HEADLINE]
     out = []
     for who in ROUGH_UNDER:
-        over = {g: dict(fields) for g, fields in head.overrides.items()}
-        over.setdefault("runway", {})["rough_under"] = who
+        over = _merged(head.overrides, {"runway": {"rough_under": who}})
         out.append((Variant(f"{HEADLINE}+rough-under-{who}-only", over,
                             f"{HEADLINE} with the runway's roughness under the {who}'s wheels only"), who))
     return out
@@ -180,8 +184,7 @@ def brake_lag_variants(params: Params) -> list[tuple[Variant, float]]:
     for lag in BRAKE_LAGS:
         if lag == params.brakes.tug_time_constant:
             continue
-        over = {g: dict(fields) for g, fields in head.overrides.items()}
-        over.setdefault("brakes", {})["tug_time_constant"] = lag
+        over = _merged(head.overrides, {"brakes": {"tug_time_constant": lag}})
         out.append((Variant(f"{HEADLINE}+brake-lag-{lag * 1e3:g}ms", over,
                             f"{HEADLINE} with a tug brake lag of {lag * 1e3:g} ms"), lag))
     return out
@@ -202,11 +205,10 @@ def requirement_variants(params: Params) -> list[tuple[Variant, str, float, floa
                 continue
             rate = params.estimator.rate * f
             for s in REQUIREMENT_NOISE_SCALES:
-                over = {g: dict(fields) for g, fields in by_name[vn].overrides.items()}
-                over.setdefault("sensors", {}).update(accel_noise_density=sens.accel_noise_density * s,
-                                                      wheel_speed_noise_std=sens.wheel_speed_noise_std * s)
-                over.setdefault("sim", {})["control_substeps"] = n // f
-                over.setdefault("estimator", {})["rate"] = rate
+                over = _merged(by_name[vn].overrides,
+                               {"sensors": {"accel_noise_density": sens.accel_noise_density * s,
+                                            "wheel_speed_noise_std": sens.wheel_speed_noise_std * s},
+                                "sim": {"control_substeps": n // f}, "estimator": {"rate": rate}})
                 name = f"{vn}@{rate:g}Hz,noise×{s:g}"
                 out.append((Variant(name, over, f"{vn} at {rate:g} Hz with {s:g} × the sensor noise"),
                             vn, rate, s))
