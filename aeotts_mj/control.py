@@ -691,13 +691,14 @@ class NoBraking:
         return 0.0, 0.0, {"slip_targets": (0.0, 0.0), "required_force": 0.0}
 
 
-def make_controller(name: str, params: Params, period: float):
-    """The controller called ``name`` (one of ``params.CONTROLLERS``)."""
+def make_controller(name: str, params: Params, period: float, gains: dict | None = None):
+    """The controller called ``name`` (one of ``params.CONTROLLERS``); ``gains`` as for
+    :class:`FollowUpController` (default: ``params``' own experiment, :func:`gains_for`)."""
     if name == "none":
         return NoBraking()
     if name not in CONTROLLERS or name not in METHODS:
         raise ParamError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
-    return FollowUpController(name, params, period)
+    return FollowUpController(name, params, period, gains=gains)
 
 
 def measure_step_cost(name: str = "opt-fuzzy", params: Params | None = None, calls: int = 20000) -> float:

@@ -98,8 +98,19 @@ from) and ``cases.json`` (the expanded cases).
 Row columns: ``case_id``, ``case_index``, ``point``, ``sample``, ``condition``,
 ``controller``, ``seed``, ``runway_class``, ``runway_seed``, one column per parameter of
 [fixed], [grid] and [random] under its spec name, ``status``, ``error``, every metric of
-``aeotts run --json`` (``outputs`` excepted), the NLG assessment (``nlg_limit_ratio``,
-``f_tow_N``, ... from :mod:`aeotts_mj.assessment`), ``worker`` and ``case_wall_s``.
+``aeotts run --json`` (``outputs`` and ``pi_gains`` excepted), the NLG assessment
+(``nlg_limit_ratio``, ``f_tow_N``, ... from :mod:`aeotts_mj.assessment`), ``worker``,
+``case_wall_s`` and ``pi_gains_digest``.
+
+The controller
+--------------
+Every case of a study runs the controller designed for the study's base parameter set:
+its PI gains come from the Ziegler-Nichols experiment of the preset with the ``params``
+file and [fixed] applied (``control.gains_for``), and [grid] and [random] vary the plant
+under that one design, as a robustness study asks (a drawn aircraft mass moves the tug's
+rear-wheel load, but a built tug keeps its gains). To design for a value, put it in
+[fixed] or the params file (one study per design). ``pi_gains_digest`` names the
+experiment (``tune.inputs_digest``).
 """
 
 from __future__ import annotations
@@ -541,10 +552,20 @@ _CASE_LOCK = threading.Lock()
 """MuJoCo's callbacks are process-global: one case at a time per process."""
 
 
-def _task(base: Params, case: Case, operator_limit_N: float | None) -> dict[str, Any]:
+def _task(base: Params, case: Case, operator_limit_N: float | None, gains: dict | None) -> dict[str, Any]:
     """Run one case (in a Dask worker) and return its row; never raises for a case's own failure."""
     with _CASE_LOCK:
-        return run_case(base, case, operator_limit_N)
+        return run_case(base, case, operator_limit_N, gains)
+
+
+def design_gains(spec: "Spec") -> dict[str, Any]:
+    """The PI gains every case of ``spec`` runs with: the Ziegler-Nichols experiment of the
+    base parameter set with [fixed] applied (module doc, "The controller")."""
+    from .control import gains_for
+    try:
+        return gains_for(_params_for(spec.base, spec.fixed))
+    except ParamError as exc:
+        raise SweepError(f"the study's base parameters: {exc}") from None
 
 
 def _one_line(exc: BaseException) -> str:
@@ -552,8 +573,11 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}"[:1000]
 
 
-def run_case(base: Params, case: Case, operator_limit_N: float | None = None) -> dict[str, Any]:
-    """The row of one case: inputs, status, error, metrics, assessment (module doc)."""
+def run_case(base: Params, case: Case, operator_limit_N: float | None = None,
+             gains: dict | None = None) -> dict[str, Any]:
+    """The row of one case: inputs, status, error, metrics, assessment (module doc). The
+    braking controllers run with ``gains`` (:func:`design_gains`; None: the case's own
+    parameter set's, as ``aeotts run`` does)."""
     t0 = time.perf_counter()
     row = _row_head(case)
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
@@ -567,7 +591,13 @@ def run_case(base: Params, case: Case, operator_limit_N: float | None = None) ->
         profile = None
         if case.runway_class != cond.runway_class or case.runway_seed != case.seed:
             profile = terrain.load_runway(case.runway_class, case.runway_seed, params.runway)
-        sim = Simulation(params, case.condition, case.controller, case.seed, profile=profile)
+        from .control import gains_for, make_controller
+        g = None
+        if case.controller != "none":
+            g = gains if gains is not None else gains_for(params)
+        row["pi_gains_digest"] = g["experiment"].get("inputs_digest", "") if g is not None else ""
+        sim = Simulation(params, case.condition, case.controller, case.seed, profile=profile,
+                         controller_factory=lambda name, p, period: make_controller(name, p, period, g))
         try:
             result = sim.run()
             row["status"], row["error"] = "ok", ""
@@ -942,7 +972,9 @@ def _execute(client, spec: Spec, todo: list[Case], parts: Path, rows: dict[str, 
     except ImportError:  # older layout
         from distributed.scheduler import KilledWorker
     base = client.scatter(spec.base, broadcast=True)
-    futures = {client.submit(_task, base, c, spec.operator_limit_N, key=f"aeotts-case-{c.case_id}", pure=False): c
+    gains = design_gains(spec)
+    futures = {client.submit(_task, base, c, spec.operator_limit_N, gains, key=f"aeotts-case-{c.case_id}",
+                             pure=False): c
                for c in todo}
     bar = None
     if progress:

@@ -269,3 +269,41 @@ initial_speed = [10.0]
     assert sweep.load_spec(EXAMPLES / "sweep_grid.toml") and len(sweep.expand(sweep.load_spec(EXAMPLES / "sweep_grid.toml"))) == 12
     mc = sweep.load_spec(EXAMPLES / "monte_carlo.toml")
     assert len(sweep.expand(mc)) == 400 and mc.preset == "b737-800"
+
+
+# ---------------------------------------------------------------- the controller of a study
+def test_every_case_runs_the_base_design(tmp_path, scheduler):
+    """A grid over the aircraft mass moves the tug's rear-wheel load, so each point would get
+    other ZN gains if it were tuned on its own; a study runs the controller of its base
+    parameters ([fixed] applied) in every case, and says so in ``pi_gains_digest``. The row
+    equals run_case with those gains, and differs from the case run with its own gains."""
+    from aeotts_mj import control, tune
+    spec_path = _write(tmp_path / "design.toml", """
+[study]
+name = "design"
+seed = 3
+controllers = ["opt-fuzzy"]
+
+[fixed]
+"sim.max_duration" = 1.2
+
+[grid]
+"aircraft.mass" = [62000.0, 66000.0]
+""")
+    spec = sweep.load_spec(spec_path)
+    gains = sweep.design_gains(spec)
+    base_digest = tune.inputs_digest(sweep._params_for(spec.base, spec.fixed))
+    assert gains["experiment"]["inputs_digest"] == base_digest
+    for case in sweep.expand(spec):
+        own = tune.inputs_digest(sweep._params_for(spec.base, case.values))
+        assert own != base_digest                                      # the mass moves the rear-wheel load
+        row = sweep.run_case(spec.base, case, None, gains)
+        assert row["status"] == "ok" and row["pi_gains_digest"] == base_digest
+        mine = sweep.run_case(spec.base, case)                          # tuned on the case itself
+        assert mine["pi_gains_digest"] == own
+        assert mine["peak_nlg_force_N"] != row["peak_nlg_force_N"]
+    out = tmp_path / "out"
+    sweep.run_sweep(spec_path, out, scheduler=scheduler, progress=False)
+    import pyarrow.parquet as pq
+    assert {r["pi_gains_digest"] for r in pq.read_table(out / "results.parquet").to_pylist()} == {base_digest}
+    assert control.gains_for(spec.base) == control.load_gains()       # the paper preset: the data file
