@@ -2,6 +2,6 @@
 
 import sys
 
-from .cli import main
+from aeotts_mj.cli import main
 
 sys.exit(main())

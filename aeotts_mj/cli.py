@@ -26,10 +26,10 @@ import textwrap
 from pathlib import Path
 from typing import Callable
 
-from . import __version__
-from .errors import UserError
-from .params import CONDITIONS, CONTROLLERS, PRESETS, ParamError, SimParams
-from .result import jsonable
+from aeotts_mj import __version__
+from aeotts_mj.core.errors import UserError
+from aeotts_mj.core.params import CONDITIONS, CONTROLLERS, PRESETS, ParamError, SimParams
+from aeotts_mj.core.result import jsonable
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_SIM_FAILED = 0, 2, 3
 STUDY_STOP_HELP = ("Each case stops when the aircraft's speed, after brake onset, falls below sim.stop_speed "
@@ -62,7 +62,7 @@ distributions: uniform (low, high), normal (mean, std; low/high truncate), logno
 extra names: seed, runway.seed, runway.class, initial_speed.
 cases: grid point x sample x condition x controller. outputs in --out: results.parquet,
 results.csv, summary.json, hist_peak_nlg_force.png, sensitivity_<param>.png, parts/.
-the full description: `pydoc aeotts_mj.sweep`; worked specs: --list-examples."""
+the full description: `pydoc aeotts_mj.apps.sweep`; worked specs: --list-examples."""
 STOP_HELP = ("A run stops when the aircraft's speed, after brake onset, falls below sim.stop_speed "
              f"({SimParams().stop_speed:g} m/s), or at --duration.")
 RUN_EXIT_HELP = ("Exit codes: 0 the run completed (also when --duration was reached before the aircraft "
@@ -101,7 +101,7 @@ def _kv_text(obj: dict, indent: int = 0) -> str:
 
 
 def _load_params(args):
-    from .presets import load_params
+    from aeotts_mj.core.presets import load_params
     sets = list(getattr(args, "set", None) or [])
     speed = getattr(args, "speed_kmh", None)
     if speed is not None:
@@ -123,12 +123,12 @@ def _sha256_file(path: str | Path) -> str:
 
 def _runway(args, params):
     """(profile or None, provenance fields) of --runway CLASS|FILE.bin (None: the condition's)."""
-    from .params import get_condition
+    from aeotts_mj.core.params import get_condition
     value = getattr(args, "runway", None)
     if value is None:
         return None, {"runway_source": "condition", "runway_class": get_condition(args.condition).runway_class,
                       "runway_seed": args.seed, "runway_file": None, "runway_file_sha256": None}
-    from . import terrain
+    from aeotts_mj.laws import terrain
     if value.upper() in terrain.GQ_N0_CLASSES and len(value) == 1:
         cls = value.upper()
         return (terrain.load_runway(cls, args.seed, params.runway),
@@ -145,8 +145,8 @@ def _runway(args, params):
 
 def _provenance(args, params, runway: dict) -> dict:
     """What produced a run (every output of ``aeotts run`` carries it)."""
-    from .params import digest
-    from .result import SENSING_MODEL
+    from aeotts_mj.core.params import digest
+    from aeotts_mj.core.result import SENSING_MODEL
     pfile = getattr(args, "params", None)
     return {"aeotts_version": __version__, "preset": args.preset,
             "params_file": str(Path(pfile).resolve()) if pfile else None,
@@ -162,8 +162,8 @@ def _run_stem(args, params, runway: dict) -> str:
     """``{preset}_{condition}_{controller}_seed{seed}``, then ``_runway{CLASS}`` or
     ``_runway-{file}`` for --runway, and ``_p{digest}`` (8 hex digits of the resolved
     parameters) when --params, --set or --speed-kmh changed the preset."""
-    from .params import digest
-    from .presets import preset
+    from aeotts_mj.core.params import digest
+    from aeotts_mj.core.presets import preset
     stem = f"{args.preset}_{args.condition}_{getattr(args, 'controller_label', args.controller)}_seed{args.seed}"
     if runway["runway_source"] == "class":
         stem += f"_runway{runway['runway_class']}"
@@ -185,7 +185,7 @@ def _refuse_existing(paths, force: bool) -> None:
 
 
 def _check_memory(duration: float, params) -> None:
-    from .result import MEMORY_BUDGET_BYTES, preallocation_bytes
+    from aeotts_mj.core.result import MEMORY_BUDGET_BYTES, preallocation_bytes
     period = params.sim.timestep * params.sim.control_substeps
     need = preallocation_bytes(duration, period)
     if need > MEMORY_BUDGET_BYTES:
@@ -242,13 +242,13 @@ def _check_free(folder: Path) -> Path:
 
 
 def _out_dir(path: str) -> Path:
-    from .result import make_output_dir
+    from aeotts_mj.core.result import make_output_dir
     return make_output_dir(path, UserError)
 
 
 # ----------------------------------------------------------------- commands
 def cmd_info(args) -> int:
-    from .info import summary
+    from aeotts_mj.apps.info import summary
     params = _load_params(args)
     obj = summary(params, preset=args.preset)
     _emit(obj, args.json, _kv_text)
@@ -256,14 +256,14 @@ def cmd_info(args) -> int:
 
 
 def cmd_terrain_generate(args) -> int:
-    from .terrain import cli_generate
+    from aeotts_mj.laws.terrain import cli_generate
     obj = cli_generate(args.runway_class, args.seed, args.length, args.resolution, args.out, force=args.force)
     _emit(obj, args.json, _kv_text)
     return EXIT_OK
 
 
 def cmd_terrain_check(args) -> int:
-    from .terrain import cli_check
+    from aeotts_mj.laws.terrain import cli_check
     obj = cli_check(args.path)
     _emit(obj, args.json, _kv_text)
     return EXIT_OK
@@ -274,7 +274,7 @@ def _user_controller(args):
     user's ``path/to/file.py:ClassName`` / ``package.module:ClassName`` (loaded now: a
     missing file, module, class or ``step`` is a ParamError, exit 2). Sets
     ``args.controller_label``, the name in the output file names."""
-    from .interface import controller_file_label, load_controller
+    from aeotts_mj.control.interface import controller_file_label, load_controller
     if ":" not in args.controller:
         args.controller_label = args.controller
         return args.controller
@@ -295,7 +295,7 @@ def _debug_traceback(args, exc: BaseException | None) -> None:
 
 
 def cmd_run(args) -> int:
-    from .sim import Simulation, SimulationFailed
+    from aeotts_mj.loop.simulation import Simulation, SimulationFailed
     params = _load_params(args)
     controller = _user_controller(args)
     profile, runway = _runway(args, params)
@@ -346,7 +346,7 @@ def cmd_run(args) -> int:
         target = spectrum_path
         outputs.append(str(result.write_spectrum_csv(spectrum_path)))
         if rrd is not None:
-            from .record import write_recording
+            from aeotts_mj.apps.record import write_recording
             target = rrd
             outputs.append(str(write_recording(result, sim.am, rrd, provenance=provenance)))
     except OSError as exc:
@@ -357,7 +357,7 @@ def cmd_run(args) -> int:
     obj["outputs"] = outputs
     gains = getattr(sim.controller, "gains", None) if isinstance(controller, str) else None   # built-ins only
     if gains is not None:
-        from .tune import gains_provenance
+        from aeotts_mj.control.tune import gains_provenance
         obj["pi_gains"] = gains_provenance(gains)
     obj["provenance"] = provenance
     _emit(obj, args.json, _kv_text)
@@ -410,8 +410,8 @@ class _progress:
 
 
 def cmd_reproduce(args) -> int:
-    from .batch import EXIT_SIGINT, EXIT_SIGTERM, Terminated, terminate_raises
-    from .study import DEFAULT_OUT, free_folder, reproduce, user_controllers
+    from aeotts_mj.apps.batch import EXIT_SIGINT, EXIT_SIGTERM, Terminated, terminate_raises
+    from aeotts_mj.apps.study import DEFAULT_OUT, free_folder, reproduce, user_controllers
     params = _load_params(args)
     try:   # a bad --controller: one line, exit 2, before any case runs or any folder is made
         users = user_controllers(args.controller, params)
@@ -458,8 +458,8 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_tune(args) -> int:
-    from .study import tuning_sets
-    from .tune import GAINS_FILE, run_ziegler_nichols, write_gains_file
+    from aeotts_mj.apps.study import tuning_sets
+    from aeotts_mj.control.tune import GAINS_FILE, run_ziegler_nichols, write_gains_file
     params = _load_params(args)
     if args.write:
         entries = write_gains_file(tuning_sets(params))
@@ -485,7 +485,7 @@ def _tune_json(obj: dict) -> dict:
 
 
 def cmd_crosscheck(args) -> int:
-    from .crosscheck import crosscheck
+    from aeotts_mj.apps.crosscheck import crosscheck
     if ":" in args.controller:
         raise ParamError(f"crosscheck runs the built-in controllers ({', '.join(CONTROLLERS)}); "
                          f"run a user's controller {args.controller} with 'aeotts run --controller'")
@@ -498,7 +498,7 @@ def cmd_crosscheck(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import run as run_bench
+    from aeotts_mj.apps.bench import run as run_bench
     params = _load_params(args)
     obj = run_bench(params, include_reproduce=not args.no_reproduce,
                     log=(lambda msg: None) if args.quiet else None)
@@ -507,8 +507,8 @@ def cmd_bench(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .batch import EXIT_SIGINT, EXIT_SIGTERM, Terminated, terminate_raises
-    from .sweep import example_lines, example_path, run_sweep, summary_text
+    from aeotts_mj.apps.batch import EXIT_SIGINT, EXIT_SIGTERM, Terminated, terminate_raises
+    from aeotts_mj.apps.sweep import example_lines, example_path, run_sweep, summary_text
     if args.list_examples:
         print("\n".join(example_lines()))
         return EXIT_OK
@@ -532,7 +532,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_view(args) -> int:
-    from .record import view
+    from aeotts_mj.apps.record import view
     return view(args.path, bind=args.bind)
 
 
@@ -560,7 +560,7 @@ def _positive_float(name: str):
 
 
 def _jobs(text: str) -> int:
-    from .batch import check_jobs
+    from aeotts_mj.apps.batch import check_jobs
     try:
         v = int(text)
     except ValueError:
@@ -597,7 +597,7 @@ def _case_args(sp) -> None:
                     help="standard (dry, class A), wet (wet, class A), class-c (dry, class C) (default: standard)")
     sp.add_argument("--controller", default="opt-fuzzy", type=_controller_arg, metavar="NAME|FILE.py:CLASS",
                     help="none (tug does not brake), avg-pi, avg-fuzzy, opt-fuzzy, or a user's controller "
-                    "path/to/file.py:ClassName or package.module:ClassName written against aeotts_mj.interface "
+                    "path/to/file.py:ClassName or package.module:ClassName written against aeotts_mj.control.interface "
                     "(run only; default: opt-fuzzy)")
     sp.add_argument("--seed", type=_seed, default=1, help="runway and sensor-noise seed (default: 1)")
     sp.add_argument("--runway", metavar="CLASS|FILE.bin", help=RUNWAY_HELP)
@@ -687,7 +687,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--no-recordings", action="store_true", help="skip the Rerun recordings")
     sp.add_argument("--controller", action="append", default=[], metavar="FILE.py:CLASS",
                     help="also run a user's controller (path/to/file.py:ClassName or package.module:ClassName, "
-                    "written against aeotts_mj.interface; repeatable) in the headline variant on every case of "
+                    "written against aeotts_mj.control.interface; repeatable) in the headline variant on every case of "
                     "Tables 3-4 and of the seed spread, as its own row in the tables, Figures 9-10, the seed "
                     "spread and the ranking. A spec that does not load or build: exit 2 before any case runs. "
                     "A case whose controller fails is kept partial and listed; the study completes and exits 3")
@@ -773,8 +773,8 @@ def main(argv: list[str] | None = None) -> int:
 def _is_failure(exc: BaseException) -> bool:
     """A simulation that failed (divergence, NaN) in a command that has no partial output
     of its own to write (crosscheck, bench, tune's rig): one line, exit 3."""
-    from .analytic import AnalyticError
-    from .sim import SimulationFailed
+    from aeotts_mj.engines.analytic import AnalyticError
+    from aeotts_mj.loop.simulation import SimulationFailed
     return isinstance(exc, (SimulationFailed, AnalyticError))
 
 

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from aeotts_mj.interface import load_controller
-from aeotts_mj.presets import preset
-from aeotts_mj.sim import Simulation
+from aeotts_mj.control.interface import load_controller
+from aeotts_mj.core.presets import preset
+from aeotts_mj.loop.simulation import Simulation
 
 HERE = Path(__file__).resolve().parent
 

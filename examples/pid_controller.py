@@ -1,4 +1,4 @@
-"""A user's follow-up braking controller, written only against ``aeotts_mj.interface``.
+"""A user's follow-up braking controller, written only against ``aeotts_mj.control.interface``.
 
 Run it with::
 
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from aeotts_mj.interface import Command, Controller, Measurements, longitudinal_masses
+from aeotts_mj.control.interface import Command, Controller, Measurements, longitudinal_masses
 
 
 class TowingForcePID(Controller):
@@ -28,7 +28,7 @@ class TowingForcePID(Controller):
 
     Parameters
     ----------
-    params : aeotts_mj.params.Params
+    params : aeotts_mj.core.params.Params
         The run's parameters: masses, tug wheel radius R1 [m], brake gain G_T [N·m/Pa] and
         pressure limit [Pa].
     period_s : float

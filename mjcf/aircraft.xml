@@ -12,7 +12,7 @@
      fuselage at their points of application (plant.py), which gives the pitching
      moment and hence the load transfer of a rigid airframe.
 
-     Paper preset numbers; aeotts_mj/model.py rewrites them from the parameter set.
+     Paper preset numbers; aeotts_mj/engines/model.py rewrites them from the parameter set.
      At rest the fuselage frame sits at the aircraft CG. -->
 <mujoco model="aeotts aircraft">
   <default>

@@ -1,7 +1,7 @@
 <!-- The world: the runway heightfield, light and options, composing the tug and the
      aircraft. Tyre-road and PUHS-nose-tyre forces are NOT MuJoCo contacts: they are
      spring-dampers with the paper's stiffness in N/m, applied by the passive callback
-     (aeotts_mj/callbacks.py); every geom has contype = conaffinity = 0. The heightfield
+     (aeotts_mj/engines/callbacks.py); every geom has contype = conaffinity = 0. The heightfield
      is the road that the callback reads (through model.hfield_data) and what a viewer
      shows. -->
 <mujoco model="aeotts scene">

@@ -1,5 +1,5 @@
 <!-- The towbarless tug (TLTV) with its two wheels and the PUHS clamp.
-     Numbers here are the paper preset (Table 1); aeotts_mj/model.py rewrites every
+     Numbers here are the paper preset (Table 1); aeotts_mj/engines/model.py rewrites every
      physical number from the parameter set through mujoco.MjSpec, so this file and
      the preset can never drift apart (tests/test_model.py checks the compiled model).
      Frame: x forward, y left, z up; the tug body frame sits at the tug CG at rest. -->

@@ -30,13 +30,14 @@ def pytest_collection_modifyitems(config, items):
 
 @pytest.fixture(scope="session")
 def paper():
-    from aeotts_mj.presets import preset
+    from aeotts_mj.core.presets import preset
     return preset("paper")
 
 
 @pytest.fixture(scope="session")
 def flat_model(paper):
-    from aeotts_mj import model, terrain
+    from aeotts_mj.engines import model
+    from aeotts_mj.laws import terrain
     return model.build(paper, terrain.flat_profile(paper.runway))
 
 

@@ -15,10 +15,11 @@ import math
 import numpy as np
 import pytest
 
-from aeotts_mj import analytic as A
-from aeotts_mj import model, terrain
-from aeotts_mj.params import G, ParamError, longitudinal_masses
-from aeotts_mj.presets import preset
+from aeotts_mj.engines import analytic as A
+from aeotts_mj.engines import model
+from aeotts_mj.laws import terrain
+from aeotts_mj.core.params import G, ParamError, longitudinal_masses
+from aeotts_mj.core.presets import preset
 
 
 @functools.lru_cache(maxsize=None)
@@ -60,7 +61,7 @@ def test_statics_are_the_closed_form_of_the_geometry():
 def test_paper_literal_static_split_is_eq6():
     # Eq. 6's printed split lr/(l1+lr) gives docs/model.md §10's 143.8 kN / 20.5 kN, not the
     # 126.9 / 41.4 kN of the geometry; the paper-literal variant must reproduce it exactly.
-    from aeotts_mj.crosscheck import paper_static_loads
+    from aeotts_mj.apps.crosscheck import paper_static_loads
     p = _paper()
     lit = paper_static_loads(p)
     assert lit["tug_front"] == pytest.approx(143.8e3, abs=0.1e3)
@@ -289,7 +290,7 @@ def test_bad_inputs():
 
 def test_columns_are_the_result_columns():
     # Same column names and sample times (multiples of the control period) as sim.Result.
-    from aeotts_mj.result import COLUMNS
+    from aeotts_mj.core.result import COLUMNS
     r = _standard_unbraked()
     assert set(r.columns) == set(COLUMNS)
     t = r.columns["time_s"]

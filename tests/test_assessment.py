@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from aeotts_mj import assessment as A
+from aeotts_mj.core import assessment as A
 
 LBF = 4.4482216152605  # N, exact by definition (0.45359237 kg x 9.80665 m/s^2)
 

@@ -1,4 +1,4 @@
-"""The batch commands' shared machinery (aeotts_mj/batch.py) and `aeotts reproduce` under
+"""The batch commands' shared machinery (aeotts_mj/apps/batch.py) and `aeotts reproduce` under
 concurrency and signals: output-folder claims, the --jobs bound, SIGINT/SIGTERM.
 
 The signal tests start `python -m aeotts_mj reproduce` in a session of its own (its own
@@ -18,7 +18,8 @@ from pathlib import Path
 
 import pytest
 
-from aeotts_mj import batch, cli, study
+from aeotts_mj import cli
+from aeotts_mj.apps import batch, study
 
 ROOT = Path(__file__).resolve().parent.parent
 EXIT_WITHIN_S = 15.0

@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj/bench.py: ``aeotts bench`` returns what its docstring documents.
+"""Tests of aeotts_mj/apps/bench.py: ``aeotts bench`` returns what its docstring documents.
 
 One ``bench.run(include_reproduce=False)`` (about 6 s here: four controllers' standard
 case five times each, the components, the analytic model) is shared by the module. The
@@ -15,9 +15,10 @@ import math
 
 import pytest
 
-from aeotts_mj import bench, callbacks
-from aeotts_mj.params import CONTROLLERS
-from aeotts_mj.sim import STAGES
+from aeotts_mj.apps import bench
+from aeotts_mj.engines import callbacks
+from aeotts_mj.core.params import CONTROLLERS
+from aeotts_mj.loop.simulation import STAGES
 
 TOP = {"cpu_count", "timestep_s", "control_substeps", "bare_step_us", "closed_loop", "components", "analytic",
        "targets"}

@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj/brakes.py: the tug's hydraulic brake and the aircraft's anti-skid target.
+"""Tests of aeotts_mj/laws/brakes.py: the tug's hydraulic brake and the aircraft's anti-skid target.
 
 The hydraulic brake is checked against the closed forms of its documented law,
 τ_h·ṗ = p_cmd − p with |ṗ| ≤ ṗ_max and 0 ≤ p_cmd ≤ p_max, integrated exactly over the
@@ -16,9 +16,9 @@ import math
 import numpy as np
 import pytest
 
-from aeotts_mj import tire
-from aeotts_mj.brakes import AntiSkid, HydraulicBrake
-from aeotts_mj.presets import preset
+from aeotts_mj.laws import tire
+from aeotts_mj.laws.brakes import AntiSkid, HydraulicBrake
+from aeotts_mj.core.presets import preset
 
 PARAMS = preset("paper")
 BP = PARAMS.brakes

@@ -5,7 +5,8 @@ from __future__ import annotations
 import mujoco
 import pytest
 
-from aeotts_mj import callbacks, terrain
+from aeotts_mj.engines import callbacks
+from aeotts_mj.laws import terrain
 
 
 def _noop(m, d):
@@ -55,7 +56,8 @@ def test_no_model_is_compiled_while_callbacks_are_installed(paper):
     """MuJoCo runs the installed callbacks inside ``MjSpec.compile()`` (measured with MuJoCo
     4.0.1: 'engine error: Python exception raised'); model.build refuses first, naming the
     owner, and works again once the simulation is done."""
-    from aeotts_mj import info, model
+    from aeotts_mj.apps import info
+    from aeotts_mj.engines import model
     profile = terrain.flat_profile(paper.runway)
     with callbacks.installed("sim-a", _noop, _noop):
         with pytest.raises(callbacks.CallbackConflict, match="sim-a"):

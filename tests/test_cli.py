@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import cli_env
-from aeotts_mj.presets import preset
+from aeotts_mj.core.presets import preset
 
 
 def aeotts(*args, cwd=None, timeout=300):
@@ -162,7 +162,8 @@ def test_divergence_exits_3_with_a_partial_csv(tmp_path):
 
 
 def test_corrupt_mjcf_is_one_line(tmp_path, paper):
-    from aeotts_mj import model, terrain
+    from aeotts_mj.engines import model
+    from aeotts_mj.laws import terrain
     bad = tmp_path / "scene.xml"
     bad.write_text("<mujoco><worldbody>")
     with pytest.raises(model.ModelError) as e:
@@ -212,7 +213,9 @@ def test_run_help_shows_every_default():
 def test_run_provenance_everywhere_and_no_silent_overwrite(tmp_path):
     """One capped run with a recording: every output says what produced it, a second run
     refuses to replace anything before simulating, --force replaces."""
-    from aeotts_mj import __version__, params, record, result
+    from aeotts_mj import __version__
+    from aeotts_mj.core import params, result
+    from aeotts_mj.apps import record
     out, rrd = tmp_path / "runs", tmp_path / "rec" / "case.rrd"
     args = ("run", "--controller", "none", "--duration", "0.6", "--out", str(out), "--rerun", str(rrd), "--quiet")
     p = aeotts(*args, "--json")
@@ -259,7 +262,8 @@ def test_run_provenance_everywhere_and_no_silent_overwrite(tmp_path):
 def test_run_names_carry_the_preset_and_a_params_digest(tmp_path):
     """A paper-model run and a default run of the same case, or a run with --set, never share
     a file name."""
-    from aeotts_mj import cli, params
+    from aeotts_mj import cli
+    from aeotts_mj.core import params
     def stem(*argv):
         a = cli.build_parser().parse_args(["run", *argv])
         p = cli._load_params(a)
@@ -276,7 +280,8 @@ def test_run_names_carry_the_preset_and_a_params_digest(tmp_path):
 
 
 def test_run_on_a_terrain_file_at_another_speed(tmp_path):
-    from aeotts_mj import result, terrain
+    from aeotts_mj.core import result
+    from aeotts_mj.laws import terrain
     doc = terrain.cli_generate("B", 7, 150.0, 0.05, tmp_path / "rw")
     sha = hashlib.sha256(Path(doc["bin_path"]).read_bytes()).hexdigest()
     p = aeotts("run", "--controller", "none", "--duration", "0.6", "--runway", doc["bin_path"], "--speed-kmh", "30",
@@ -299,7 +304,7 @@ def test_run_on_a_terrain_file_at_another_speed(tmp_path):
     ("no sidecar", "sidecar not found"), ("corrupt sidecar", "malformed JSON"), ("short bin", "truncated"),
 ])
 def test_run_refuses_a_broken_terrain_file(tmp_path, breakage, needle):
-    from aeotts_mj import terrain
+    from aeotts_mj.laws import terrain
     doc = terrain.cli_generate("B", 7, 60.0, 0.05, tmp_path / "rw")
     bp, jp = Path(doc["bin_path"]), Path(doc["json_path"])
     if breakage == "no sidecar":
@@ -348,7 +353,7 @@ def test_runway_class_in_a_params_file_points_to_the_option(tmp_path):
 def test_run_refuses_a_run_above_the_memory_budget(tmp_path):
     """sim.timestep = 1e-5 for an hour: 3.6e7 rows of every column, far above the budget;
     refused in one line before anything is built or written."""
-    from aeotts_mj.result import COLUMNS
+    from aeotts_mj.core.result import COLUMNS
     line = _one_line_error(aeotts("run", "--set", "sim.timestep=1e-5", "--duration", "3600", "--quiet",
                                   "--out", str(tmp_path / "o")))
     need_gib = 2 * (3600 / 1e-4 + 1) * len(COLUMNS) * 8 / 2 ** 30
@@ -378,7 +383,7 @@ def test_full_disk_is_refused_before_simulating(tmp_path, monkeypatch, capsys):
 
     def no_sim(*a, **k):
         raise AssertionError("nothing may be simulated")
-    monkeypatch.setattr("aeotts_mj.sim.Simulation", no_sim)
+    monkeypatch.setattr("aeotts_mj.loop.simulation.Simulation", no_sim)
     assert cli.main(["run", "--out", str(tmp_path / "o"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no space left" in err[0]
@@ -388,7 +393,8 @@ def test_full_disk_is_refused_before_simulating(tmp_path, monkeypatch, capsys):
 def test_full_disk_after_the_run_is_exit_3(tmp_path, monkeypatch, capsys, failing):
     """ENOSPC while the outputs are written: one line naming the file, exit 3, no traceback."""
     import errno
-    from aeotts_mj import cli, result
+    from aeotts_mj import cli
+    from aeotts_mj.core import result
 
     def full(self, path, *a, **k):
         raise OSError(errno.ENOSPC, "No space left on device")
@@ -403,7 +409,8 @@ def test_full_disk_after_the_run_is_exit_3(tmp_path, monkeypatch, capsys, failin
 def test_progress_is_speed_lost_and_ends_at_100_percent():
     """Progress: 0 before onset, (v_onset − v)/(v_onset − stop_speed) after, 100 % at the stop."""
     from types import SimpleNamespace
-    from aeotts_mj import cli, params
+    from aeotts_mj import cli
+    from aeotts_mj.core import params
     p = preset("paper")
     sim = SimpleNamespace(params=p, am=SimpleNamespace(handles=SimpleNamespace(dof={"aircraft_x": 0})),
                           d=SimpleNamespace(qvel=np.array([11.0])))
@@ -481,7 +488,7 @@ def test_unwritable_folders_are_refused_before_simulating(tmp_path, monkeypatch,
 
     def no_sim(*a, **k):
         raise AssertionError("nothing may be simulated")
-    monkeypatch.setattr("aeotts_mj.sim.Simulation", no_sim)
+    monkeypatch.setattr("aeotts_mj.loop.simulation.Simulation", no_sim)
     argv = ["run", "--quiet"] + (["--out", str(ro)] if which == "--out"
                                  else ["--out", str(tmp_path / "o"), "--rerun", str(ro / "sub" / "x.rrd")])
     assert cli.main(argv) == 2

@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj/control.py: required force, distributions, target slip, slip loops, ranking.
+"""Tests of aeotts_mj/control/controllers.py: required force, distributions, target slip, slip loops, ranking.
 
 The pure parts (QP, constraints, average split, inverse round trip, anti-windup, the
 loops on the tuning rig, the towing-force correction) are checked in milliseconds. The
@@ -18,11 +18,11 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog, minimize
 
-from aeotts_mj import control as C
-from aeotts_mj import params as P
-from aeotts_mj import tire as T
-from aeotts_mj import tune
-from aeotts_mj.presets import load_params, preset
+from aeotts_mj.control import controllers as C
+from aeotts_mj.core import params as P
+from aeotts_mj.laws import tire as T
+from aeotts_mj.control import tune
+from aeotts_mj.core.presets import load_params, preset
 
 PARAMS = preset()
 CP = PARAMS.control
@@ -249,7 +249,7 @@ def test_make_controller_names():
 def _ci(t=1.0, v=8.0, F3=3e5, Ft=0.0, loads=(1.9e5, 1.2e5, 4e5), slip=(0.01, 0.01)):
     R = PARAMS.tug.wheel_radius
     est = SimpleNamespace(Ft=Ft, v1=v, v2=v, x1=0.0, x2=0.0, F1=0.0, F2=0.0, F3=F3, a2=-5.0)
-    from aeotts_mj.interface import Measurements, Oracle
+    from aeotts_mj.control.interface import Measurements, Oracle
     return Measurements(t=t, t_onset=0.5, estimate=est,
                         omega_meas=(v * (1 - slip[0]) / R, v * (1 - slip[1]) / R, v / 0.56),
                         brake_pressure_Pa=(0.0, 0.0), brake_torque_Nm=(0.0, 0.0), speed_meas=v,
@@ -326,7 +326,7 @@ def test_control_params_reach_the_controller(tmp_path):
 
 def test_control_override_changes_a_run(tmp_path, standard_runs):
     """A [control] override in a TOML file reaches a whole run through the CLI's loader."""
-    from aeotts_mj import sim
+    from aeotts_mj.loop import simulation as sim
     f = tmp_path / "handover.toml"
     f.write_text("[control]\nslip_control_min_speed = 6.0\n")
     p = load_params(f)
@@ -355,7 +355,7 @@ def test_controller_step_cost():
 # ============================================================================ braking runs
 @pytest.fixture(scope="module")
 def standard_runs():
-    from aeotts_mj import sim
+    from aeotts_mj.loop import simulation as sim
     out = {}
     for name in ("none", "avg-pi", "avg-fuzzy", "opt-fuzzy"):
         out[name] = sim.Simulation(PARAMS, "standard", name, seed=1).run()
@@ -425,7 +425,7 @@ def test_tug_slips_follow_their_targets(standard_runs):
 
 
 def test_ft_correction_effect(standard_runs):
-    from aeotts_mj import sim
+    from aeotts_mj.loop import simulation as sim
     s = sim.Simulation(PARAMS, "standard", "opt-fuzzy", seed=1,
                        controller_factory=lambda n, p, per: C.FollowUpController(n, p, per, gains=tune.gains_for(p), ft_correction=False))
     off = s.run().metrics()
@@ -436,7 +436,7 @@ def test_ft_correction_effect(standard_runs):
 
 
 def _paper_split_runs(condition):
-    from aeotts_mj import sim
+    from aeotts_mj.loop import simulation as sim
     p = P.apply_overrides(PARAMS, PAPER_SPLIT)
     return {name: sim.Simulation(p, condition, name, seed=1).run().metrics()
             for name in ("avg-pi", "avg-fuzzy", "opt-fuzzy")}
@@ -472,7 +472,7 @@ def test_paper_load_split_ranking_other_conditions(condition, min_reduction):
 @pytest.mark.slow
 @pytest.mark.parametrize("condition", ["wet", "class-c"])
 def test_every_controller_far_below_none_other_conditions(condition):
-    from aeotts_mj import sim
+    from aeotts_mj.loop import simulation as sim
     ref = sim.Simulation(PARAMS, condition, "none", seed=1).run().metrics()
     for name in ("avg-pi", "avg-fuzzy", "opt-fuzzy"):
         m = sim.Simulation(PARAMS, condition, name, seed=1).run().metrics()

@@ -1,4 +1,4 @@
-"""MuJoCo model against the independent analytic model (aeotts_mj.crosscheck).
+"""MuJoCo model against the independent analytic model (aeotts_mj.apps.crosscheck).
 
 Each tolerance states its reason and what was measured; where the MuJoCo model at its
 default 1 ms step cannot meet one, the cause is pinned down by running MuJoCo at a smaller
@@ -15,9 +15,9 @@ import json
 
 import pytest
 
-from aeotts_mj import crosscheck as X
-from aeotts_mj.params import ParamError
-from aeotts_mj.presets import preset
+from aeotts_mj.apps import crosscheck as X
+from aeotts_mj.core.params import ParamError
+from aeotts_mj.core.presets import preset
 
 SMALL_STEP = 1e-4
 """MuJoCo physics step [s] of the convergence tests (control period kept at 10 ms)."""
@@ -204,7 +204,7 @@ def test_paper_literal_variant_differs():
 
 # ------------------------------------------------------------ closed loop
 def _controller_or_skip(name):
-    from aeotts_mj.tune import make_tuned_controller
+    from aeotts_mj.control.tune import make_tuned_controller
     p = _paper()
     try:
         make_tuned_controller(name, p, p.sim.timestep * p.sim.control_substeps)

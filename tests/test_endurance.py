@@ -7,7 +7,8 @@ import resource
 import numpy as np
 import pytest
 
-from aeotts_mj import params as P, sim
+from aeotts_mj.core import params as P
+from aeotts_mj.loop import simulation as sim
 
 TOW_TIME = 300.0  # s (issue 8)
 

@@ -1,4 +1,4 @@
-"""The exception hierarchy (aeotts_mj.errors): every exception the package raises on purpose
+"""The exception hierarchy (aeotts_mj.core.errors): every exception the package raises on purpose
 is an AeottsError of exactly one kind, a user's mistake (exit 2) or a failed run (exit 3),
 and keeps the standard base it always had, so ``except ValueError`` / ``except RuntimeError``
 in user code still catches it. The expected kinds are the command contract of docs/cli.md,
@@ -10,30 +10,30 @@ import importlib
 
 import pytest
 
-from aeotts_mj.errors import AeottsError, SimulationError, UserError
+from aeotts_mj.core.errors import AeottsError, SimulationError, UserError
 
 EXPECTED = {
     # module.class: (kind, standard base)
-    "params.ParamError": (UserError, ValueError),
-    "terrain.TerrainError": (UserError, ValueError),
-    "model.ModelError": (UserError, RuntimeError),
-    "plant.NoEquilibrium": (UserError, RuntimeError),
-    "study.StudyError": (UserError, ValueError),
-    "sweep.SweepError": (UserError, ValueError),
-    "record.RecordingError": (UserError, ValueError),
-    "batch.ClaimError": (UserError, ValueError),
-    "assessment.AssessmentError": (UserError, ValueError),
+    "core.params.ParamError": (UserError, ValueError),
+    "laws.terrain.TerrainError": (UserError, ValueError),
+    "engines.model.ModelError": (UserError, RuntimeError),
+    "engines.plant.NoEquilibrium": (UserError, RuntimeError),
+    "apps.study.StudyError": (UserError, ValueError),
+    "apps.sweep.SweepError": (UserError, ValueError),
+    "apps.record.RecordingError": (UserError, ValueError),
+    "apps.batch.ClaimError": (UserError, ValueError),
+    "core.assessment.AssessmentError": (UserError, ValueError),
     "cli.UserError": (UserError, Exception),
-    "sim.SimulationFailed": (SimulationError, RuntimeError),
-    "analytic.AnalyticError": (SimulationError, RuntimeError),
-    "plant.OffRunway": (UserError, RuntimeError),         # off the runway at the start: bad input
-    "callbacks.CallbackConflict": (SimulationError, RuntimeError),
+    "loop.simulation.SimulationFailed": (SimulationError, RuntimeError),
+    "engines.analytic.AnalyticError": (SimulationError, RuntimeError),
+    "engines.plant.OffRunway": (UserError, RuntimeError),         # off the runway at the start: bad input
+    "engines.callbacks.CallbackConflict": (SimulationError, RuntimeError),
 }
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_exception_kind_and_standard_base(name):
-    mod, cls = name.split(".")
+    mod, cls = name.rsplit(".", 1)
     exc = getattr(importlib.import_module(f"aeotts_mj.{mod}"), cls)
     kind, std = EXPECTED[name]
     assert issubclass(exc, AeottsError) and issubclass(exc, kind) and issubclass(exc, std)
@@ -43,8 +43,8 @@ def test_exception_kind_and_standard_base(name):
 
 def test_cli_tells_user_errors_by_their_base():
     from aeotts_mj import cli
-    from aeotts_mj.params import ParamError
-    from aeotts_mj.sim import SimulationFailed
+    from aeotts_mj.core.params import ParamError
+    from aeotts_mj.loop.simulation import SimulationFailed
     assert cli._is_user_error(ParamError("x")) and cli._is_user_error(FileNotFoundError("f"))
     assert not cli._is_user_error(SimulationFailed("diverged", 1.0))
     assert not cli._is_user_error(RuntimeError("a bug"))

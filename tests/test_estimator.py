@@ -1,4 +1,4 @@
-"""The UKF state estimator (aeotts_mj/estimator.py).
+"""The UKF state estimator (aeotts_mj/control/estimator.py).
 
 A synthetic two-mass train with a known towing-force trajectory, the paper's accuracy on
 simulated braking runs (tug not braking, and a tug braking with it), a 120 s tow without
@@ -15,13 +15,16 @@ import time
 import numpy as np
 import pytest
 
-from aeotts_mj import estimator as E
-from aeotts_mj import model, params as P, sim, tire
-from aeotts_mj.interface import Command
-from aeotts_mj.params import ParamError, longitudinal_masses
-from aeotts_mj.result import force_extrema
-from aeotts_mj.sensors import accel_noise_std
-from aeotts_mj.presets import preset
+from aeotts_mj.control import estimator as E
+from aeotts_mj.engines import model
+from aeotts_mj.core import params as P
+from aeotts_mj.loop import simulation as sim
+from aeotts_mj.laws import tire
+from aeotts_mj.control.interface import Command
+from aeotts_mj.core.params import ParamError, longitudinal_masses
+from aeotts_mj.core.result import force_extrema
+from aeotts_mj.laws.sensors import accel_noise_std
+from aeotts_mj.core.presets import preset
 
 PAPER_WORST_PCT = 2.7
 """The paper's worst estimator error at the force extrema (§4.1: 1.6, 1.2 and 2.7 %)."""

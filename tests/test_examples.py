@@ -28,7 +28,7 @@ def test_example_controller_uses_only_the_public_interface():
     tree = ast.parse((EXAMPLES / "pid_controller.py").read_text(encoding="utf-8"))
     mods = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
     mods |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    assert {m for m in mods if m and m.startswith("aeotts_mj")} == {"aeotts_mj.interface"}
+    assert {m for m in mods if m and m.startswith("aeotts_mj")} == {"aeotts_mj.control.interface"}
     first = next(n for n in tree.body if isinstance(n, ast.ClassDef))
     assert first.name == "TowingForcePID"
 

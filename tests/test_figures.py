@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj/figures.py: Figures 8-10 written as PNG files that read back.
+"""Tests of aeotts_mj/apps/figures.py: Figures 8-10 written as PNG files that read back.
 
 On synthetic cases (no simulation): every figure is a non-empty PNG that matplotlib reads
 back with the pixel size of its figure at ``figures.DPI``; the plotted curves are the
@@ -18,10 +18,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from aeotts_mj import figures
-from aeotts_mj.params import CONDITIONS
-from aeotts_mj.presets import preset
-from aeotts_mj.study import CaseResult
+from aeotts_mj.apps import figures
+from aeotts_mj.core.params import CONDITIONS
+from aeotts_mj.core.presets import preset
+from aeotts_mj.apps.study import CaseResult
 
 PARAMS = preset("paper")
 DT = PARAMS.sim.timestep * PARAMS.sim.control_substeps

@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj.fuzzy: the rule base, the fast surface against skfuzzy itself,
+"""Tests of aeotts_mj.control.fuzzy: the rule base, the fast surface against skfuzzy itself,
 the symmetries of the textbook tables, clipping, and the surface caches.
 
 Direct skfuzzy compute costs tens of milliseconds a call, so reference points are
@@ -15,8 +15,8 @@ import random
 import numpy as np
 import pytest
 
-from aeotts_mj import fuzzy
-from aeotts_mj.fuzzy import LABELS, OUTPUTS, RULE_TABLES, SET_CENTROIDS
+from aeotts_mj.control import fuzzy
+from aeotts_mj.control.fuzzy import LABELS, OUTPUTS, RULE_TABLES, SET_CENTROIDS
 
 EXACT = 1e-9
 """Agreement where the two computations are the same arithmetic up to rounding

@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj/info.py: what ``aeotts info`` reports.
+"""Tests of aeotts_mj/apps/info.py: what ``aeotts info`` reports.
 
 Its docstring promises the degrees of freedom, masses, static loads (closed form and as
 the compiled model holds them at rest), and the vertical natural frequencies restricted
@@ -17,10 +17,13 @@ import math
 import numpy as np
 import pytest
 
-from aeotts_mj import info, model, presets, terrain
-from aeotts_mj.params import G, longitudinal_masses
-from aeotts_mj.presets import preset
-from aeotts_mj.result import jsonable
+from aeotts_mj.apps import info
+from aeotts_mj.engines import model
+from aeotts_mj.core import presets
+from aeotts_mj.laws import terrain
+from aeotts_mj.core.params import G, longitudinal_masses
+from aeotts_mj.core.presets import preset
+from aeotts_mj.core.result import jsonable
 
 KEYS = {"preset", "degrees_of_freedom", "joints", "masses_kg", "static_loads_N", "static_loads_simulated_N",
         "static_load_error_pct", "puhs_contact_forces_N", "vertical_natural_frequencies_Hz",

@@ -1,4 +1,4 @@
-"""The public controller interface (aeotts_mj.interface): the paper's controllers on it, what a
+"""The public controller interface (aeotts_mj.control.interface): the paper's controllers on it, what a
 controller is given, and every bad input from a user's controller code."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ import textwrap
 
 import pytest
 
-from aeotts_mj import control as C, estimator as E, interface as I, tune
-from aeotts_mj.params import CONTROLLERS, ParamError
-from aeotts_mj.sim import Simulation, SimulationFailed
+from aeotts_mj.control import controllers as C, estimator as E, interface as I, tune
+from aeotts_mj.core.params import CONTROLLERS, ParamError
+from aeotts_mj.loop.simulation import Simulation, SimulationFailed
 
 from conftest import cli_env
 
@@ -107,7 +107,7 @@ def _write(tmp_path, body, name="user_ctl.py"):
 
 
 GOOD = """
-from aeotts_mj.interface import Command
+from aeotts_mj import Command
 class Good:
     def __init__(self, params, period_s):
         pass
@@ -231,7 +231,7 @@ def test_cli_crosscheck_refuses_a_user_controller_exit_2(tmp_path):
 
 
 RAISES = """
-from aeotts_mj.interface import Command, Controller
+from aeotts_mj import Command, Controller
 class Raises(Controller):
     def step(self, m):
         if m.t >= 0.1:

@@ -12,9 +12,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from aeotts_mj import callbacks, info, model, terrain
-from aeotts_mj.params import G, longitudinal_masses
-from aeotts_mj.plant import Plant
+from aeotts_mj.engines import callbacks, model
+from aeotts_mj.apps import info
+from aeotts_mj.laws import terrain
+from aeotts_mj.core.params import G, longitudinal_masses
+from aeotts_mj.engines.plant import Plant
 
 
 def _full_mass_matrix(am):
@@ -145,7 +147,7 @@ def test_vertical_frequencies_match_linear_model(flat_model, paper):
 
 
 def test_free_rolling_on_flat_runway(paper):
-    from aeotts_mj.terrain import flat_profile
+    from aeotts_mj.laws.terrain import flat_profile
     am = model.build(paper, flat_profile(paper.runway))
     d = am.home()
     pl = Plant(am)

@@ -8,8 +8,8 @@ import re
 
 import pytest
 
-from aeotts_mj import params as P
-from aeotts_mj.presets import load_params, preset
+from aeotts_mj.core import params as P
+from aeotts_mj.core.presets import load_params, preset
 
 # Table 1 and Table 2 of Qi et al. 2025, typed here independently of params.py.
 TABLE_1 = {
@@ -175,7 +175,7 @@ def test_control_limits_accepted(paper):
 
 
 def test_fuzzy_q_bound_is_the_surface_span():
-    from aeotts_mj import fuzzy
+    from aeotts_mj.control import fuzzy
     span = max(abs(v) for v in fuzzy.SET_CENTROIDS.values())      # the outputs span ±8/3
     assert span * P.FUZZY_Q_MAX == pytest.approx(1.0, rel=1e-15)
 

@@ -6,8 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from aeotts_mj import callbacks, model, terrain, tire
-from aeotts_mj.plant import Plant
+from aeotts_mj.engines import callbacks, model
+from aeotts_mj.laws import terrain, tire
+from aeotts_mj.engines.plant import Plant
 
 
 def _state(am, rng):

@@ -7,9 +7,10 @@ import math
 
 import pytest
 
-from aeotts_mj import comparison, presets
-from aeotts_mj.params import G, validate
-from aeotts_mj.presets import preset
+from aeotts_mj.apps import comparison
+from aeotts_mj.core import presets
+from aeotts_mj.core.params import G, validate
+from aeotts_mj.core.presets import preset
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +54,8 @@ def test_values_are_the_sources(b737):
 def test_main_tyre_patch_is_rederived(b737):
     # The patch length and kappa constants are rounded to 3 decimals: re-derive them and
     # require agreement to that rounding (0.5e-3 m, 0.5e-3 1/m plus fit_kappa's xatol).
-    from aeotts_mj import model, tire
+    from aeotts_mj.engines import model
+    from aeotts_mj.laws import tire
     w_main = model.statics(b737).main_gear
     area = w_main / 4 / b737.main_tire.inflation_pressure
     L = math.sqrt(area / presets.FOOTPRINT_SHAPE)
@@ -113,7 +115,7 @@ def test_compare_runs_and_the_transfer_is_smaller(b737, paper):
 # ------------------------------------------------------------ paper-model
 def test_paper_model_is_the_paper_with_eq6_split_and_no_feedback(paper):
     pm = presets.paper_model()
-    from aeotts_mj import params as P
+    from aeotts_mj.core import params as P
     assert preset("paper-model") == pm
     for group in ("aircraft", "gear", "puhs", "tug_tire", "main_tire", "brakes", "sensors", "estimator", "sim",
                   "runway", "wet"):
@@ -127,7 +129,7 @@ def test_paper_model_is_the_paper_with_eq6_split_and_no_feedback(paper):
 def test_paper_model_split_is_eq6(paper):
     """Eq. 6: the nose-gear load goes lr/(l1 + lr) to the front axle, as if the seat sat at
     the tug CG; with the seat 5 cm behind the CG the lever rule is within 5/4 % of that."""
-    from aeotts_mj import model
+    from aeotts_mj.engines import model
     pm = presets.paper_model()
     st, st0 = model.statics(pm), model.statics(paper)
     t = pm.tug
@@ -139,7 +141,7 @@ def test_paper_model_split_is_eq6(paper):
 
 
 def test_presets_choose_the_feedback(paper):
-    from aeotts_mj import control, tune
+    from aeotts_mj.control import controllers as control, tune
     period = paper.sim.timestep * paper.sim.control_substeps
     assert control.FollowUpController("opt-fuzzy", paper, period, gains=tune.gains_for(paper)).correction is not None
     assert control.FollowUpController("opt-fuzzy", presets.paper_model(), period,
@@ -150,7 +152,8 @@ def test_presets_choose_the_feedback(paper):
 
 
 def test_study_headline_is_the_paper_model_preset(paper):
-    from aeotts_mj import params as P, study
+    from aeotts_mj.core import params as P
+    from aeotts_mj.apps import study
     head = next(v for v in study.VARIANTS if v.name == study.HEADLINE)
     assert P.apply_overrides(paper, head.overrides) == presets.paper_model()
     # every variant states its split and feedback, so it means the same on any base preset

@@ -7,8 +7,9 @@ import math
 import mujoco
 import pytest
 
-from aeotts_mj import callbacks, puhs
-from aeotts_mj.plant import Plant
+from aeotts_mj.engines import callbacks
+from aeotts_mj.laws import puhs
+from aeotts_mj.engines.plant import Plant
 
 
 def _geometry(a1=45.0, a2=45.0, d0=(0.01, 0.01, 0.001)):

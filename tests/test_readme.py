@@ -30,7 +30,7 @@ def test_first_two_commands():
 
 @pytest.mark.skipif(not (ROOT / "README.md").exists(), reason="run from a source checkout")
 def test_entity_paths_listed_in_the_docs():
-    from aeotts_mj.record import ENTITY_PATHS
+    from aeotts_mj.apps.record import ENTITY_PATHS
     text = (ROOT / "docs" / "recordings.md").read_text()
     block = text.split("<!-- entity-paths:start -->")[1].split("<!-- entity-paths:end -->")[0]
     listed = tuple(line.strip() for line in block.splitlines() if line.strip())
@@ -64,7 +64,7 @@ def test_readme_headline_table_is_the_studys(study_run):
     """Every number of the README's headline table against this run's results.json (the
     headline variant's Tables 3 and 4), within the README's rounding and a stated
     cross-machine tolerance: a README that was not updated after a change fails here."""
-    from aeotts_mj import study
+    from aeotts_mj.apps import study
     t3, t4 = study_run.summary["tables"]["table3"], study_run.summary["tables"]["table4"]
     rows = _headline_rows()
     assert set(rows) == set(t3) == set(study.CONDITIONS)

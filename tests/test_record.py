@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj.record: a recording read back with rerun's own reader and CLI.
+"""Tests of aeotts_mj.apps.record: a recording read back with rerun's own reader and CLI.
 
 One short standard case (controller ``none``, 3 s: brake onset, the aircraft's ramp and
 the NLG force peak) is simulated once per module and recorded once; the tests read
@@ -29,8 +29,8 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from aeotts_mj import record as R
-from aeotts_mj.sim import Simulation
+from aeotts_mj.apps import record as R
+from aeotts_mj.loop.simulation import Simulation
 
 DURATION_S = 3.0
 ESTIMATE_SERIES = {"/signals/nlg_force_N/est", "/signals/speed_mps/tug_est", "/signals/speed_mps/aircraft_est",
@@ -49,7 +49,7 @@ def _estimator_factory():
     """The package's estimator when it exists, else the stub: the recording must work
     with and without estimates (the skipped series are computed, not assumed)."""
     try:
-        import aeotts_mj.estimator  # noqa: F401
+        import aeotts_mj.control.estimator  # noqa: F401
         return None
     except ImportError:
         return lambda *args: _NoEstimate()

@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj/resources.py: where the shipped MJCF and terrain files are found.
+"""Tests of aeotts_mj/core/resources.py: where the shipped MJCF and terrain files are found.
 
 Against the layouts its docstring names (an installed wheel's ``aeotts_mj/data/<name>``,
 a source checkout's ``<repo>/<name>``), built in a temporary folder, the wheel layout
@@ -13,8 +13,10 @@ from pathlib import Path
 
 import pytest
 
-from aeotts_mj import model, resources, terrain
-from aeotts_mj.params import RunwayParams
+from aeotts_mj.engines import model
+from aeotts_mj.core import resources
+from aeotts_mj.laws import terrain
+from aeotts_mj.core.params import RunwayParams
 
 NAMES = ("mjcf", "terrain", "examples")
 

@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj/result.py: metrics, extrema and estimator metrics, CSV, atomic writes.
+"""Tests of aeotts_mj/core/result.py: metrics, extrema and estimator metrics, CSV, atomic writes.
 
 Everything here runs on synthetic columns whose metrics are known by hand: a cosine of
 known amplitude for the peak and RMS force, a uniform deceleration for the braking
@@ -27,10 +27,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from aeotts_mj import result as R
-from aeotts_mj.assessment import f_tow_N
-from aeotts_mj.params import G, longitudinal_masses
-from aeotts_mj.presets import preset
+from aeotts_mj.core import result as R
+from aeotts_mj.core.assessment import f_tow_N
+from aeotts_mj.core.params import G, longitudinal_masses
+from aeotts_mj.core.presets import preset
 
 PARAMS = preset("paper")
 DT = PARAMS.sim.timestep * PARAMS.sim.control_substeps   # one sample per control period
@@ -390,7 +390,7 @@ def test_write_atomic_leaves_no_tmp_file_when_killed_mid_write(tmp_path):
     complete, so nothing is left in the folder (a mkstemp file would be left as .tmp)."""
     target = tmp_path / "out.csv"
     code = ("import os, signal, sys\n"
-            "from aeotts_mj import result\n"
+            "from aeotts_mj.core import result\n"
             "real = os.write\n"
             "def w(fd, data):\n"
             "    real(fd, bytes(data[:10]))\n"
@@ -468,7 +468,7 @@ def test_a_complete_result_removes_a_stale_partial_file(tmp_path):
 def test_preallocation_is_what_a_capped_run_allocates(paper):
     """A capped run keeps every preallocated row: its row count, times the columns, twice
     (the arrays and the Result's copy), 8 bytes each, is preallocation_bytes."""
-    from aeotts_mj.sim import Simulation
+    from aeotts_mj.loop.simulation import Simulation
     s = Simulation(paper, "standard", "none", seed=1)
     r = s.run(duration=0.3)
     assert not r.stopped

@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from aeotts_mj import params as P, sensors
-from aeotts_mj.presets import preset
+from aeotts_mj.core import params as P
+from aeotts_mj.laws import sensors
+from aeotts_mj.core.presets import preset
 
 
 def test_accel_noise_std_is_the_period_mean_of_white_noise():

@@ -8,8 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aeotts_mj import params as P, sim, tire
-from aeotts_mj.params import longitudinal_masses
+from aeotts_mj.core import params as P
+from aeotts_mj.loop import simulation as sim
+from aeotts_mj.laws import tire
+from aeotts_mj.core.params import longitudinal_masses
 
 
 @pytest.fixture(scope="module")

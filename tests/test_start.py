@@ -13,7 +13,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aeotts_mj import analytic as A, model as model_mod, sim, terrain
+from aeotts_mj.engines import analytic as A, model as model_mod
+from aeotts_mj.loop import simulation as sim
+from aeotts_mj.laws import terrain
 
 LOADS = (("tug_front", "tug_front_normal_load_N"), ("tug_rear", "tug_rear_normal_load_N"),
          ("main_gear", "main_normal_load_N"), ("puhs", "fgf_N"))

@@ -13,8 +13,8 @@ import math
 import numpy as np
 import pytest
 
-from aeotts_mj import study
-from aeotts_mj.presets import preset
+from aeotts_mj.apps import study
+from aeotts_mj.core.presets import preset
 
 
 @pytest.fixture(scope="module")
@@ -226,7 +226,7 @@ def _req(summary, variant, rate, scale):
 
 def test_requirement_default_variant_is_the_default_preset(paper):
     """The grid's second variant stands for ``aeotts run``'s default: it must be that preset."""
-    from aeotts_mj.params import apply_overrides
+    from aeotts_mj.core.params import apply_overrides
     v = {v.name: v for v in study.VARIANTS}[study.REQUIREMENT_VARIANTS[1]]
     assert apply_overrides(paper, v.overrides) == paper
 
@@ -306,7 +306,8 @@ def test_the_accelerometer_sets_the_estimator_accuracy(summary):
 def test_damped_tyres_variant_is_five_percent_of_critical():
     """The variant's damping constants are 2·ζ·√(k·m) with the paper-model's static loads:
     rounded to three figures, so within 0.5 %."""
-    from aeotts_mj import model, params as P
+    from aeotts_mj.engines import model
+    from aeotts_mj.core import params as P
     p = preset("paper-model")
     st = model.statics(p)
     for group, field, k, load in (("tug", "front_tire_damping", p.tug.front_tire_stiffness, st.tug_front),
@@ -334,7 +335,7 @@ def test_damped_tyres_bring_class_c_to_half(summary):
 
 
 def test_variants_keep_their_load_split():
-    from aeotts_mj import presets
+    from aeotts_mj.core import presets
     for v in study.VARIANTS:
         split = presets.PAPER_LOAD_SPLIT if v.name.startswith("paper-model") else presets.TABLE1_LOAD_SPLIT
         for field, value in split["tug"].items():

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aeotts_mj import figures, study
-from aeotts_mj.params import CONDITIONS, ParamError
+from aeotts_mj.apps import figures, study
+from aeotts_mj.core.params import CONDITIONS, ParamError
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "pid_controller.py"
 EXAMPLE_SPEC = f"{EXAMPLE}:TowingForcePID"
@@ -37,7 +37,7 @@ def test_user_controllers_load_and_name(paper, tmp_path, monkeypatch):
     (u,) = study.user_controllers(["mine.py:TowingForcePID"], paper)
     assert u.label == "towing-force-pid" and u.class_name == "TowingForcePID"
     assert u.spec == f"{tmp_path.resolve() / 'mine.py'}:TowingForcePID"
-    assert study.absolute_spec("aeotts_mj.control:X") == "aeotts_mj.control:X"   # a module spec: unchanged
+    assert study.absolute_spec("aeotts_mj.control.controllers:X") == "aeotts_mj.control.controllers:X"   # a module spec: unchanged
 
 
 @pytest.mark.parametrize("body, specs, message", [
@@ -91,7 +91,7 @@ class Failing:
         pass
 
     def step(self, m):
-        from aeotts_mj.interface import Command
+        from aeotts_mj.control.interface import Command
         if m.t >= self.FAIL_AT_S:
             raise ZeroDivisionError("user bug")
         return Command(0.0, 0.0)
@@ -219,8 +219,8 @@ def test_figures_9_and_10_get_the_user_curve(monkeypatch, tmp_path):
 # ---------------------------------------------------------------- the sweep
 @pytest.mark.slow
 def test_sweep_runs_the_example_controller(tmp_path, monkeypatch):
-    from aeotts_mj import sweep
-    from aeotts_mj.sim import Simulation
+    from aeotts_mj.apps import sweep
+    from aeotts_mj.loop.simulation import Simulation
     (tmp_path / "ctl").mkdir()
     shutil.copy(EXAMPLE, tmp_path / "ctl" / "pid.py")
     spec = _write(tmp_path / "s.toml", """
@@ -241,8 +241,8 @@ def test_sweep_runs_the_example_controller(tmp_path, monkeypatch):
     rows = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
     assert {x["controller"] for x in rows} == {"ctl/pid.py:TowingForcePID"}
     # each row equals the same case run directly (aeotts run's path) with the class from the file
-    from aeotts_mj.params import apply_overrides
-    from aeotts_mj.presets import preset
+    from aeotts_mj.core.params import apply_overrides
+    from aeotts_mj.core.presets import preset
     p = apply_overrides(preset("paper"), {"sim": {"max_duration": 1.0}})
     for row in rows:
         m = Simulation(p, "standard", f"{tmp_path / 'ctl' / 'pid.py'}:TowingForcePID", row["seed"]).run().metrics()

@@ -14,9 +14,9 @@ import dataclasses
 
 import pytest
 
-from aeotts_mj import control, tune
-from aeotts_mj.presets import preset
-from aeotts_mj.sim import Simulation
+from aeotts_mj.control import controllers as control, tune
+from aeotts_mj.core.presets import preset
+from aeotts_mj.loop.simulation import Simulation
 
 EPS = 1e-12
 """The relative perturbation of the inputs: a few thousand ulps, more than any CPU's

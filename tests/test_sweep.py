@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from aeotts_mj import sweep
+from aeotts_mj.apps import sweep
 
 pytestmark = pytest.mark.slow
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -280,7 +280,7 @@ def test_every_case_runs_the_base_design(tmp_path, scheduler):
     other ZN gains if it were tuned on its own; a study runs the controller of its base
     parameters ([fixed] applied) in every case, and says so in ``pi_gains_digest``. The row
     equals run_case with those gains, and differs from the case run with its own gains."""
-    from aeotts_mj import control, tune
+    from aeotts_mj.control import controllers as control, tune
     spec_path = _write(tmp_path / "design.toml", """
 [study]
 name = "design"

@@ -13,7 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from aeotts_mj import batch, cli, resources, sweep
+from aeotts_mj import cli
+from aeotts_mj.apps import batch, sweep
+from aeotts_mj.core import resources
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"

@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj.terrain: synthesis (Eq. 38), PSD check, hfield files, MuJoCo loading."""
+"""Tests of aeotts_mj.laws.terrain: synthesis (Eq. 38), PSD check, hfield files, MuJoCo loading."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from aeotts_mj import terrain as T
-from aeotts_mj.params import RunwayParams
-from aeotts_mj.resources import terrain_dir
+from aeotts_mj.laws import terrain as T
+from aeotts_mj.core.params import RunwayParams
+from aeotts_mj.core.resources import terrain_dir
 
 DEFAULT = RunwayParams()
 # A small runway for file and MuJoCo tests: 20 m at 0.05 m (401 columns), 200 harmonics.

@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj/tire.py: the LuGre tyre (lumped and distributed), wet film, peak, inverse.
+"""Tests of aeotts_mj/laws/tire.py: the LuGre tyre (lumped and distributed), wet film, peak, inverse.
 
 Parameters come from the dataclasses of params.py (never re-typed); variants are made
 with ``dataclasses.replace``. Every tolerance says why it has its size.
@@ -15,8 +15,8 @@ import pytest
 from hypothesis import given, settings, strategies as hst
 from scipy.integrate import quad, solve_ivp
 
-from aeotts_mj import tire as T
-from aeotts_mj.params import G, Params
+from aeotts_mj.laws import tire as T
+from aeotts_mj.core.params import G, Params
 
 P = Params()
 TIRES = {"tug": P.tug_tire, "main": P.main_tire}

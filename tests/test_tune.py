@@ -1,4 +1,4 @@
-"""Tests of aeotts_mj/tune.py: the Ziegler–Nichols experiment and the gains data file.
+"""Tests of aeotts_mj/control/tune.py: the Ziegler–Nichols experiment and the gains data file.
 
 The experiment is a wheel on a drum in pure Python (about 10 ms a closed-loop run), so
 a full experiment takes 0.1–0.3 s and every shipped entry is re-run and compared within
@@ -15,9 +15,10 @@ import tomllib
 import numpy as np
 import pytest
 
-from aeotts_mj import study, tune
-from aeotts_mj.params import ParamError
-from aeotts_mj.presets import preset
+from aeotts_mj.apps import study
+from aeotts_mj.control import tune
+from aeotts_mj.core.params import ParamError
+from aeotts_mj.core.presets import preset
 
 PARAMS = preset()
 
@@ -220,8 +221,8 @@ def test_gains_follow_the_parameter_set():
     at rest instead of 41 kN) its own, tuned at its own rear-wheel load; a change that the
     experiment does not see (sensor noise) keeps the digest, one that it does (brake lag)
     changes it."""
-    from aeotts_mj.model import statics
-    from aeotts_mj.params import set_dotted
+    from aeotts_mj.engines.model import statics
+    from aeotts_mj.core.params import set_dotted
     assert tune.gains_for(PARAMS) == tune.load_gains()
     pm = preset("paper-model")
     g = tune.gains_for(pm)

@@ -1,0 +1,63 @@
+"""Sensors: longitudinal accelerometers on the tug and the aircraft, wheel-speed sensors.
+
+Each reading is the true value plus zero-mean white Gaussian noise, from a generator
+seeded by the run's seed (its own stream, so changing the estimator or the controller
+does not change the noise). The accelerometers report the mean acceleration over the
+control period T (Δv/T: an ideal integrate-and-dump anti-aliasing filter); a sensor of
+white noise density n (``SensorParams.accel_noise_density``, one-sided, m/s²/√Hz) then
+reads with the standard deviation (:func:`accel_noise_std`)::
+
+    σ_a = n/√(2T)          (the variance of a T-mean of white noise of PSD n²/2 per Hz, two-sided)
+
+The wheel-speed sensors report the absolute spin rate at the sampling instant, with
+``SensorParams.wheel_speed_noise_std``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aeotts_mj.core.params import SensorParams
+
+SENSOR_STREAM = 1
+"""Sub-stream of the run seed used for sensor noise (``np.random.default_rng([seed, 1])``)."""
+
+
+def accel_delay(timestep: float) -> float:
+    """Lag of the accelerometer's averaging window on MuJoCo's trajectory [s]: h/2.
+
+    The reading Δv/T over a period of N physics steps of length h is, with MuJoCo's
+    semi-implicit Euler (v_{j+1} = v_j + h·a(t_j)), the mean of the accelerations at the
+    *starts* of the N steps, t_0 … t_{N−1}: a left Riemann sum, centred h/2 before the
+    middle of the period. Δv/T is exact on the simulated trajectory, so it is not changed
+    (a trapezoidal end correction with the two end accelerations brings in the stiff
+    tyre and clamp modes' step-to-step chatter: measured ten times the force error); the
+    estimator's measurement model is told the lag instead (estimator.py, (6)). A digital
+    accelerometer that averages its internal samples does the same with its own sample
+    period. A continuous-time plant (analytic.py) has no lag.
+    """
+    return 0.5 * timestep
+
+
+def accel_noise_std(sp: SensorParams, period: float) -> float:
+    """Standard deviation of an accelerometer's mean over ``period`` [m/s²]: n/√(2T)."""
+    return sp.accel_noise_density / math.sqrt(2.0 * period)
+
+
+class Sensors:
+    """The tug's sensors for a run of control period ``period`` [s] and ``seed``."""
+
+    def __init__(self, sp: SensorParams, seed: int, period: float):
+        self.sp = sp
+        self.sa = accel_noise_std(sp, period)
+        self.sw = sp.wheel_speed_noise_std
+        self.rng = np.random.default_rng([seed, SENSOR_STREAM])
+
+    def measure(self, a_tug: float, a_aircraft: float, omegas: tuple[float, float, float]):
+        """Noisy (a1, a2) [m/s²] and the three wheel spin rates [rad/s] (tug front, rear, main)."""
+        na = self.rng.normal(0.0, 1.0, 2) * self.sa
+        nw = self.rng.normal(0.0, 1.0, 3) * self.sw
+        return (a_tug + na[0], a_aircraft + na[1],
+                (omegas[0] + nw[0], omegas[1] + nw[1], omegas[2] + nw[2]))
