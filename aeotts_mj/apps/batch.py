@@ -28,6 +28,12 @@ from typing import Iterator
 
 from aeotts_mj.core.errors import UserError
 
+__all__ = [
+    "MAX_JOBS", "CLAIM_PID_FILE", "ClaimError", "Terminated", "pid_running", "claim_folder",
+    "claim_file", "usable_cpus", "worker_count", "check_jobs", "terminate_raises", "sigint_ignored",
+    "PR_SET_PDEATHSIG", "worker_signals", "is_disk_full",
+]
+
 MAX_JOBS = 1024
 """Largest ``--jobs`` accepted [processes]: above the hardware threads of any current
 two-socket server (2 × 192 cores × 2 threads = 768), so a larger value is a typo (and it

@@ -38,6 +38,11 @@ from aeotts_mj.core.presets import preset
 from aeotts_mj.loop.simulation import ControlInput, Simulation
 from aeotts_mj.apps.study import reproduce
 
+__all__ = [
+    "BARE_STEPS", "REPEAT", "LOOP_REPEAT", "bare_step", "closed_loop", "components",
+    "analytic_time", "reproduce_time", "run",
+]
+
 BARE_STEPS = 20000
 """Physics steps of the bare-step measurement (20 s of simulated time at 1 ms)."""
 REPEAT = 3

@@ -19,6 +19,10 @@ from aeotts_mj.core.params import G, Params, longitudinal_masses
 from aeotts_mj.core.presets import b737_800, preset
 from aeotts_mj.loop.simulation import Simulation, SimulationFailed
 
+__all__ = [
+    "braking_load_transfer", "static_summary", "compare", "compare_markdown",
+]
+
 
 # ----------------------------------------------------------- closed forms
 def braking_load_transfer(params: Params, decel: float) -> float:

@@ -6,6 +6,10 @@ from pathlib import Path
 
 from aeotts_mj.core.params import CONDITIONS
 
+__all__ = [
+    "METHOD_STYLE", "USER_COLORS", "USER_STYLE", "DPI", "fig8", "fig9", "fig10",
+]
+
 METHOD_STYLE = {"avg-pi": ("average distribution, PI", "tab:blue"),
                 "avg-fuzzy": ("average distribution, fuzzy PID", "tab:orange"),
                 "opt-fuzzy": ("optimized distribution, fuzzy PID", "tab:green"),

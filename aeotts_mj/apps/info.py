@@ -23,6 +23,11 @@ from aeotts_mj.laws import terrain
 from aeotts_mj.core.params import Params, longitudinal_masses
 from aeotts_mj.engines.plant import Plant
 
+__all__ = [
+    "VERTICAL_JOINTS", "FD_STEP", "SETTLE_TIME", "simulated_static_loads", "vertical_modes",
+    "summary",
+]
+
 VERTICAL_JOINTS = ("tug_z", "tug_pitch", "aircraft_z", "aircraft_pitch", "nlg_z", "mlg_z")
 FD_STEP = 1e-6
 """Finite-difference step of the linearisation [m or rad]: small against the 0.36 mm

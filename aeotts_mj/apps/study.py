@@ -58,6 +58,20 @@ from aeotts_mj.core.presets import PAPER_LOAD_SPLIT, TABLE1_LOAD_SPLIT, b737_800
 from aeotts_mj.core.result import jsonable
 from aeotts_mj.loop.simulation import Simulation, SimulationFailed
 
+__all__ = [
+    "METHODS", "CASES", "PAPER_PEAK_1E4N", "PAPER_RMS_1E4N", "PAPER_DISTANCE_M",
+    "PAPER_EST_ERROR_PCT", "ESTIMATOR_MEASURES", "ESTIMATOR_CLAIMS", "PEAK_REDUCTION_TARGET",
+    "DISTANCE_TOLERANCE", "DEFAULT_OUT", "WORKER_STOP_S", "CONSUMER_ACCEL_NOISE_DENSITY",
+    "DAMPED_TYRES_ZETA", "DAMPED_TYRES", "Variant", "VARIANTS", "HEADLINE", "SPREAD_SEEDS",
+    "SPREAD_VARIANTS", "REQUIREMENT_CONDITION", "REQUIREMENT_VARIANTS", "REQUIREMENT_NOISE_SCALES",
+    "REQUIREMENT_RATE_FACTORS", "ROUGH_UNDER", "attribution_variants", "BRAKE_LAGS",
+    "brake_lag_variants", "requirement_variants", "tuning_sets", "StudyError", "UserController",
+    "absolute_spec", "user_controllers", "user_tasks", "CaseResult", "free_folder", "reproduce",
+    "summarise", "RANKING_METRICS", "ranking", "user_seed_spread", "seed_spread",
+    "class_c_attribution", "brake_lag_requirement", "estimator_requirement", "write_outputs",
+    "report_markdown", "EXPLANATIONS",
+]
+
 METHODS = ("avg-pi", "avg-fuzzy", "opt-fuzzy")
 """The paper's three follow-up braking methods, in the paper's column order."""
 CASES = tuple((c, k) for c in CONDITIONS for k in ("none",) + METHODS)

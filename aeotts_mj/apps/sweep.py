@@ -177,6 +177,16 @@ from aeotts_mj.loop.simulation import Simulation, SimulationFailed
 from aeotts_mj.apps.study import absolute_spec
 from aeotts_mj.control.tune import gains_for
 
+__all__ = [
+    "WORKER_LOG_LEVEL", "DASHBOARD_ADDRESS", "SWEEP_FORMAT", "VIRTUAL", "ALIASES", "RUNWAY_CLASSES",
+    "DISTRIBUTIONS", "STUDY_KEYS", "TABLES", "MAX_CASES", "TRUNCATION_TRIES", "SCHEDULER_TIMEOUT_S",
+    "CONNECT_GRACE_S", "LOCK_FILE", "SUMMARY_METRICS", "PERCENTILES", "LIST_COLUMNS", "ID_COLUMNS",
+    "NONDETERMINISTIC", "SweepError", "Distribution", "Spec", "load_spec", "Case", "derived_seed",
+    "draw", "case_id", "expand", "design_gains", "run_case", "write_table", "summarise",
+    "WET_ONLY_NOTE", "F_TOW_BAND_MIN", "COLORS", "MARKERS", "plot", "examples", "example_path",
+    "example_lines", "summary_text", "run_sweep",
+]
+
 WORKER_LOG_LEVEL = logging.CRITICAL
 """Log level of a local cluster's scheduler and workers. A case's own error is recorded in
 its row (``status``, ``error``); what Dask logs below CRITICAL is its own machinery, such

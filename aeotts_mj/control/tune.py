@@ -101,6 +101,17 @@ from aeotts_mj.core.params import ParamError, Params
 from aeotts_mj.core.result import write_atomic
 from aeotts_mj.laws.statics import statics
 
+__all__ = [
+    "TUNE_VERSION", "ZN_WHEEL", "ZN_SPEED", "ZN_SCALE", "ZN_UTILISATION", "ZN_STEP", "ZN_STEP_TIME",
+    "ZN_OBSERVE", "ZN_FD_STEP", "ZN_K_LO", "ZN_K_HI", "ZN_SCAN_FACTOR", "ZN_REL_TOL",
+    "ZN_REPRODUCIBILITY", "ZN_REL_TOL_REDUCED", "ZN_PI_KP", "ZN_PI_TI", "ZN_PID_KP", "ZN_PID_TI",
+    "ZN_PID_TD", "METHOD", "GAINS_FILE", "Rig", "rig_from_params", "experiment_inputs",
+    "DIGEST_DIGITS", "inputs_digest", "operating_point", "UntunableError", "rig_period",
+    "simulate_rig", "simulate_p_only", "loop_matrices", "dominant_mode", "run_ziegler_nichols",
+    "gains_toml", "tune_all", "write_gains_file", "load_gains", "gains_digests", "gains_for",
+    "gains_provenance", "make_tuned_controller",
+]
+
 TUNE_VERSION = "2"
 """Version of this experiment's definition and code; stored with the gains. Bump it
 whenever anything that changes the result changes (the rig, the criterion, the rules)."""

@@ -50,6 +50,11 @@ import rainflow
 
 from aeotts_mj.core.errors import UserError
 
+__all__ = [
+    "LBF_N", "BAND_LOW_LB", "BAND_HIGH_LB", "BANDS", "AssessmentError", "f_tow_lb", "f_tow_N",
+    "assess", "load_spectrum", "spectrum_csv_text", "spectrum_columns",
+]
+
 LBF_N = 0.45359237 * 9.80665
 """One international pound-force [N] (exact: avoirdupois pound × standard gravity)."""
 

@@ -29,6 +29,16 @@ from typing import Any, Mapping
 
 from aeotts_mj.core.errors import UserError
 
+__all__ = [
+    "G", "ESTIMATOR_MIN_RATE", "FUZZY_Q_MAX", "ParamError", "UNIT_BOUNDS", "P", "TugParams",
+    "AircraftParams", "GearParams", "PuhsParams", "TireParams", "MAIN_TIRE_CONTACT_LENGTH",
+    "MAIN_TIRE_KAPPA", "MAIN_TIRE_INFLATION", "WetParams", "RunwayParams", "BrakeParams",
+    "SensorParams", "EstimatorParams", "ControlParams", "SimParams", "Params", "Condition",
+    "CONDITIONS", "CONTROLLERS", "PRESETS", "get_condition", "longitudinal_masses", "validate",
+    "apply_overrides", "set_dotted", "read_toml", "parse_set", "merge_overrides", "digest",
+    "describe", "as_dict",
+]
+
 G = 9.81
 """Gravitational acceleration used everywhere [m/s²] (docs/model.md §10 uses 9.81)."""
 

@@ -95,6 +95,17 @@ from typing import Callable
 
 from aeotts_mj.core.params import PRESETS, G, ParamError, Params, apply_overrides, parse_set, read_toml, validate
 
+__all__ = [
+    "LB_KG", "FT_M", "IN_M", "MAX_TAXI_WEIGHT_LB", "MAX_TAXI_MASS", "MAX_TAKEOFF_WEIGHT_LB",
+    "MAX_ZERO_FUEL_WEIGHT_LB", "WHEELBASE", "MAIN_GEAR_TRACK", "LENGTH", "MAIN_LEG_LOAD_FRACTION",
+    "MAIN_LEG_LOAD_FRACTION_MASS", "NOSE_LOAD_FRACTION", "CG_HEIGHT", "CG_HEIGHT_ALTERNATIVE",
+    "CG_HEIGHT_UNCERTAINTY", "ACAP_BRAKING_DECEL", "PITCH_GYRATION_RATIO", "NOSE_TIRE",
+    "NOSE_TIRE_RADIUS", "MAIN_TIRE", "MAIN_TIRE_FREE_RADIUS", "MAIN_TIRE_PRESSURE",
+    "FOOTPRINT_SHAPE", "B737_MAIN_TIRE_CONTACT_LENGTH", "B737_MAIN_TIRE_KAPPA", "PAPER_LOAD_SPLIT",
+    "TABLE1_LOAD_SPLIT", "paper_model", "cg_height_from_braked_nose_load", "b737_800", "SOURCES",
+    "preset", "load_params",
+]
+
 # ------------------------------------------------------------------ sources
 LB_KG = 0.45359237
 """One avoirdupois pound [kg] (exact)."""

@@ -15,6 +15,10 @@ import tempfile
 import uuid
 from pathlib import Path
 
+__all__ = [
+    "data_dir", "mjcf_dir", "terrain_dir", "WRITE_CHUNK_BYTES", "write_atomic",
+]
+
 _PKG = Path(__file__).resolve().parents[1]
 """The package folder ``aeotts_mj/`` (this module is in ``aeotts_mj/core/``)."""
 

@@ -23,6 +23,12 @@ from aeotts_mj.core.assessment import assess, load_spectrum, spectrum_csv_text
 from aeotts_mj.core.names import JOINTS, WHEELS
 from aeotts_mj.core.resources import write_atomic  # noqa: F401  (re-exported: result.write_atomic)
 
+__all__ = [
+    "WHEEL_SIGNALS", "TRAIN_SIGNALS", "COLUMNS", "SENSING_MODEL", "MEMORY_BUDGET_BYTES",
+    "preallocation_bytes", "provenance_lines", "read_csv", "Result", "make_output_dir", "jsonable",
+    "record_estimate", "EXTREMA_THRESHOLD", "PAPER_EXTREMA", "force_extrema", "estimator_metrics",
+]
+
 WHEEL_SIGNALS = ("slip", "slip_target", "normal_load_N", "braking_force_N", "brake_torque_Nm",
                  "omega_radps", "omega_meas_radps", "bristle_m")
 TRAIN_SIGNALS = ("time_s", "ft_N", "ft_est_N", "fgf_N", "puhs_front_N", "puhs_rear_N", "puhs_base_N",

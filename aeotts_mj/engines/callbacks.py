@@ -17,6 +17,10 @@ import mujoco
 
 from aeotts_mj.core.errors import SimulationError
 
+__all__ = [
+    "CallbackConflict", "installed", "current_owner",
+]
+
 Callback = Callable[[mujoco.MjModel, mujoco.MjData], None]
 
 _lock = threading.Lock()

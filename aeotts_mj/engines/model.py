@@ -35,6 +35,10 @@ from aeotts_mj.core.params import G, ParamError, Params
 from aeotts_mj.core.resources import mjcf_dir
 from aeotts_mj.laws.statics import Statics, statics  # noqa: F401  (model.statics, model.Statics)
 
+__all__ = [
+    "ModelError", "UNSPRUNG_GYRATION_RADIUS", "PuhsGeometry", "Handles", "AeottsModel", "build",
+]
+
 
 class ModelError(UserError, RuntimeError):
     """The MJCF files are missing or broken, or the model does not compile."""

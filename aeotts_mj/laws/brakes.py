@@ -29,6 +29,10 @@ import math
 from aeotts_mj.laws import tire
 from aeotts_mj.core.params import BrakeParams
 
+__all__ = [
+    "HydraulicBrake", "AntiSkid",
+]
+
 
 class HydraulicBrake:
     """One tug brake circuit. State: the brake pressure ``p`` [Pa]."""

@@ -26,6 +26,10 @@ from __future__ import annotations
 
 import math
 
+__all__ = [
+    "contact_force", "clamp_forces", "longitudinal_stiffness", "vertical_stiffness",
+]
+
 
 def contact_force(dl: float, dl_dot: float, k: float, c: float) -> float:
     """Compression-only spring-damper force [N] of one contact.

@@ -21,6 +21,10 @@ import numpy as np
 
 from aeotts_mj.core.params import SensorParams
 
+__all__ = [
+    "SENSOR_STREAM", "accel_delay", "accel_noise_std", "Sensors",
+]
+
 SENSOR_STREAM = 1
 """Sub-stream of the run seed used for sensor noise (``np.random.default_rng([seed, 1])``)."""
 

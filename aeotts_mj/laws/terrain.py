@@ -76,6 +76,19 @@ from aeotts_mj.core.errors import UserError
 from aeotts_mj.core.params import RunwayParams
 from aeotts_mj.core.resources import terrain_dir, write_atomic
 
+__all__ = [
+    "GENERATOR_VERSION", "FORMAT_VERSION", "GQ_CLASS_A_M3", "GQ_CLASS_RATIO", "GQ_CLASS_NAMES",
+    "RoughnessClass", "GQ_N0_CLASSES", "SHIPPED_CLASSES", "SEED_MAX", "SYNTH_BLOCK_SAMPLES",
+    "SYNTH_BLOCKS_PER_BATCH", "MAX_COLUMNS", "MAX_HARMONICS", "GRID_REL_TOL", "NYQUIST_FRACTION",
+    "W_LOG_TOL", "FILE_MODE", "HFIELD_NROW", "HEADER_BYTES", "SAMPLE_BYTES", "HFIELD_HALF_WIDTH_M",
+    "HFIELD_BASE_M", "HFIELD_FLAT_RANGE_M", "WELCH_SEGMENTS", "WELCH_WINDOW", "FIT_EDGE_BINS",
+    "FIT_BANDS_PER_OCTAVE", "FIT_MIN_BANDS", "SIDECAR_KEYS", "LEGACY_SIDECAR_KEYS", "META_KEYS",
+    "TerrainError", "classify", "psd", "band_rms", "harmonics", "amplitudes", "Profile",
+    "synthesize", "mean_square_statistics", "sidecar", "write_hfield", "read_hfield", "regenerate",
+    "psd_check", "flat_profile", "hfield_placement", "shipped_runway", "load_runway",
+    "build_shipped", "cli_generate", "cli_check", "main",
+]
+
 # ------------------------------------------------------------------ constants
 GENERATOR_VERSION = "aeotts_mj.terrain/1"
 """Version of the synthesis; bump it whenever the bytes written for given inputs change."""
