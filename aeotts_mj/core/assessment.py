@@ -83,9 +83,18 @@ def f_tow_lb(w_t_lb: float) -> tuple[float, str]:
                   (6\,W_T + 450\,000)/70 & 30\,000 \le W_T \le 100\,000 \\
                   0.15\,W_T & W_T > 100\,000 \end{cases}
 
-    Returns ``(F_TOW, band)`` with band ``"i"``, ``"ii"`` or ``"iii"``. The regulation says
-    "between 30,000 and 100,000 pounds" for (ii); the bands meet continuously there, so the
-    end points belong to (ii) without changing any value.
+    The regulation says "between 30,000 and 100,000 pounds" for (ii); the bands meet
+    continuously there, so the end points belong to (ii) without changing any value.
+
+    Parameters
+    ----------
+    w_t_lb : float
+        Design ramp weight W_T [lb]; positive and finite, else :class:`AssessmentError`.
+
+    Returns
+    -------
+    tuple of (float, str)
+        ``(F_TOW, band)``: the limit tow load [lbf] and the band ``"i"``, ``"ii"`` or ``"iii"``.
     """
     w = float(w_t_lb)
     if not math.isfinite(w) or w <= 0:
@@ -98,7 +107,18 @@ def f_tow_lb(w_t_lb: float) -> tuple[float, str]:
 
 
 def f_tow_N(weight_N: float) -> tuple[float, str]:
-    """F_TOW [N] and its band for an aircraft weight [N] (through lbf, see the module doc)."""
+    """F_TOW [N] and its band for an aircraft weight [N] (through lbf, see the module doc).
+
+    Parameters
+    ----------
+    weight_N : float
+        Aircraft weight W_T [N]; positive and finite, else :class:`AssessmentError`.
+
+    Returns
+    -------
+    tuple of (float, str)
+        ``(F_TOW, band)``: the limit tow load [N] and the band ``"i"``, ``"ii"`` or ``"iii"``.
+    """
     w = float(weight_N)
     if not math.isfinite(w) or w <= 0:
         raise AssessmentError(f"aircraft weight must be a positive finite number of newtons, got {weight_N!r}")
@@ -117,11 +137,14 @@ def assess(t: Sequence[float] | np.ndarray, ft: Sequence[float] | np.ndarray, ai
 
     Parameters
     ----------
-    t : array [s]
-    ft : array [N], towing force on the NLG, positive in tension (the tug pulls).
-    aircraft_weight_N : float [N], the weight W_T the limit is computed for.
-    operator_limit_N : float [N] or None, an operator's (or tug maker's) limit on |Ft|;
-        0 or None means none.
+    t : array_like
+        Sample times [s].
+    ft : array_like
+        Towing force on the NLG [N], positive in tension (the tug pulls); the shape of ``t``.
+    aircraft_weight_N : float
+        The weight W_T the limit is computed for [N].
+    operator_limit_N : float, optional
+        An operator's (or tug maker's) limit on |Ft| [N]; 0 or None means none.
 
     Returns
     -------
@@ -174,11 +197,24 @@ def load_spectrum(ft: Sequence[float] | np.ndarray, min_range_N: float = 0.0,
                   bin_N: float | None = None) -> list[tuple[float, float, float]]:
     """Rainflow load spectrum (ASTM E1049-85) of the force history ``ft`` [N].
 
-    Returns ``[(range_N, mean_N, count), ...]`` sorted by decreasing range, then mean;
-    ``count`` is 0.5 per half cycle and 1.0 per full cycle, summed over identical
-    (range, mean) pairs. Non-finite samples are dropped first. With ``min_range_N`` the
-    cycles of a smaller range are left out; with ``bin_N`` each range is rounded up to a
-    multiple of ``bin_N`` (conservative) and each mean to the nearest multiple.
+    Non-finite samples are dropped first.
+
+    Parameters
+    ----------
+    ft : array_like
+        Force history [N] (a history of fewer than two finite samples has no cycles).
+    min_range_N : float
+        Cycles of a smaller range [N] are left out (zero ranges always are).
+    bin_N : float, optional
+        Bin width [N]: each range is rounded up to a multiple of it (conservative) and each
+        mean to the nearest multiple. None leaves the values as counted.
+
+    Returns
+    -------
+    list of tuple
+        ``[(range_N, mean_N, count), ...]`` sorted by decreasing range, then mean;
+        ``count`` is 0.5 per half cycle and 1.0 per full cycle, summed over identical
+        (range, mean) pairs.
     """
     x = np.asarray(ft, dtype=float)
     x = x[np.isfinite(x)]
@@ -199,7 +235,13 @@ def load_spectrum(ft: Sequence[float] | np.ndarray, min_range_N: float = 0.0,
 
 
 def spectrum_csv_text(spectrum: Iterable[tuple[float, float, float]]) -> str:
-    """The spectrum as CSV text with the header ``range_N,mean_N,count``."""
+    """The spectrum as CSV text with the header ``range_N,mean_N,count``.
+
+    Parameters
+    ----------
+    spectrum : iterable of tuple
+        ``(range_N, mean_N, count)`` rows, as :func:`load_spectrum` returns them.
+    """
     buf = io.StringIO()
     buf.write("range_N,mean_N,count\n")
     for r, m, c in spectrum:
@@ -208,7 +250,18 @@ def spectrum_csv_text(spectrum: Iterable[tuple[float, float, float]]) -> str:
 
 
 def spectrum_columns(spectrum: Iterable[tuple[float, float, float]]) -> dict[str, np.ndarray]:
-    """The spectrum as three arrays (for a recording or a columnar file)."""
+    """The spectrum as three arrays (for a recording or a columnar file).
+
+    Parameters
+    ----------
+    spectrum : iterable of tuple
+        ``(range_N, mean_N, count)`` rows, as :func:`load_spectrum` returns them.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``range_N`` [N], ``mean_N`` [N] and ``count`` [cycles], one entry per row.
+    """
     rows = list(spectrum)
     return {"range_N": np.array([r for r, _, _ in rows], dtype=float),
             "mean_N": np.array([m for _, m, _ in rows], dtype=float),

@@ -93,12 +93,32 @@ def P(default: Any, unit: str, source: str, *, symbol: str = "", check: str = "p
       bounds: tuple[float, float] | None = None):
     """A documented parameter field.
 
-    ``check`` is one of ``positive`` (finite, > 0), ``nonnegative`` (finite, >= 0),
-    ``finite``, ``angle`` (degrees, strictly between 0 and 90), ``fraction`` (0..1),
-    ``fraction_positive`` (0 < v <= 1), ``int_positive``, ``int_nonnegative``,
-    ``choice:a|b|c`` or ``bool``. Every numeric field also has ``bounds`` (lo, hi) in its
-    unit, the plausible range checked at load (inclusive): the given one, else
-    :data:`UNIT_BOUNDS` of its unit (a numeric field with neither is a programming error).
+    Parameters
+    ----------
+    default : object
+        The field's default value (in ``unit``).
+    unit : str
+        SI unit of the value (``-`` for a dimensionless one), as :data:`UNIT_BOUNDS` spells it.
+    source : str
+        Where the value comes from: the paper's table, or ``chosen: ...`` /
+        ``calibrated: ...`` with the reason.
+    symbol : str
+        The paper's symbol, if it has one.
+    check : str
+        Validation rule: ``positive`` (finite, > 0), ``nonnegative`` (finite, >= 0),
+        ``finite``, ``angle`` (degrees, strictly between 0 and 90), ``fraction`` (0..1),
+        ``fraction_positive`` (0 < v <= 1), ``int_positive``, ``int_nonnegative``,
+        ``choice:a|b|c`` or ``bool``.
+    bounds : tuple of (float, float), optional
+        Plausible range (lo, hi) of a numeric field in its unit, checked at load
+        (inclusive); default :data:`UNIT_BOUNDS` of its unit (a numeric field with neither
+        is a programming error, :class:`TypeError`).
+
+    Returns
+    -------
+    dataclasses.Field
+        A field whose ``metadata`` holds ``unit``, ``source``, ``symbol``, ``check`` and
+        ``bounds``.
     """
     numeric = check not in ("bool",) and not check.startswith("choice:")
     if numeric and bounds is None:
@@ -440,7 +460,37 @@ class SimParams:
 
 @dataclass(frozen=True)
 class Params:
-    """One complete parameter set."""
+    """One complete parameter set.
+
+    Parameters
+    ----------
+    tug : TugParams
+        The towbarless tug.
+    aircraft : AircraftParams
+        The towed aircraft's sprung body.
+    gear : GearParams
+        The nose and main landing gear.
+    puhs : PuhsParams
+        The pick-up and hold system clamping the nose wheel.
+    tug_tire : TireParams
+        The tug's tyres.
+    main_tire : TireParams
+        The aircraft's main-gear tyres.
+    wet : WetParams
+        The water film of the wet condition.
+    runway : RunwayParams
+        Runway roughness synthesis.
+    brakes : BrakeParams
+        The tug's hydraulic brakes and anti-skid.
+    sensors : SensorParams
+        Accelerometers and wheel-speed sensors.
+    estimator : EstimatorParams
+        The towing-force estimator (UKF).
+    control : ControlParams
+        The follow-up braking controllers.
+    sim : SimParams
+        Time stepping and the braking scenario.
+    """
 
     tug: TugParams = field(default_factory=TugParams)
     aircraft: AircraftParams = field(default_factory=AircraftParams)
@@ -460,7 +510,17 @@ class Params:
 # ------------------------------------------------------------------- conditions
 @dataclass(frozen=True)
 class Condition:
-    """A braking condition of the paper's §4."""
+    """A braking condition of the paper's §4.
+
+    Parameters
+    ----------
+    name : str
+        ``standard``, ``wet`` or ``class-c``.
+    wet : bool
+        Whether the runway carries the water film of :class:`WetParams`.
+    runway_class : str
+        Roughness class of the runway (ISO 8608 letter, ``A`` or ``C``).
+    """
 
     name: str
     wet: bool
@@ -477,7 +537,13 @@ PRESETS = ("paper", "paper-model", "b737-800")
 
 
 def get_condition(name: str) -> Condition:
-    """The condition called ``name``; :class:`ParamError` naming the choices otherwise."""
+    """The condition called ``name``; :class:`ParamError` naming the choices otherwise.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`CONDITIONS`.
+    """
     try:
         return CONDITIONS[name]
     except KeyError:
@@ -491,6 +557,11 @@ def longitudinal_masses(p: "Params") -> tuple[float, float]:
     mass and both unsprung masses ride on the same longitudinal coordinate x2 (paper
     §2.1; docs/model.md §10 leaves open whether m2 includes m3, m4: it does not, here).
     Every model (MuJoCo, analytic, estimator, controller) uses these two numbers.
+
+    Parameters
+    ----------
+    p : Params
+        The parameter set.
     """
     return p.tug.mass, p.aircraft.mass + p.gear.nlg_unsprung_mass + p.gear.mlg_unsprung_mass
 
@@ -545,6 +616,11 @@ def _check_bounds(where: str, value: float, bounds: tuple[float, float] | None, 
 
 def validate(params: Params) -> Params:
     """Check every field and the cross-field consistency; return ``params`` unchanged.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set to check.
 
     Raises
     ------
@@ -619,6 +695,20 @@ def apply_overrides(params: Params, overrides: Mapping[str, Any], origin: str = 
     """``params`` with ``{group: {field: value}}`` applied and validated.
 
     Integers given for float fields are accepted; unknown groups or fields are errors.
+
+    Parameters
+    ----------
+    params : Params
+        The set the overrides apply to.
+    overrides : mapping
+        ``{group: {field: value}}``, the shape of a TOML override file.
+    origin : str
+        Where the overrides come from (a file name, ``--set``), named in the error message.
+
+    Raises
+    ------
+    ParamError
+        One line naming the origin and the first bad group, field or value.
     """
     groups = {f.name: f for f in dataclasses.fields(params)}
     changes: dict[str, Any] = {}
@@ -646,7 +736,17 @@ def apply_overrides(params: Params, overrides: Mapping[str, Any], origin: str = 
 
 
 def set_dotted(params: Params, name: str, value: Any) -> Params:
-    """``params`` with one field, given by its dotted name ``group.field``, replaced."""
+    """``params`` with one field, given by its dotted name ``group.field``, replaced.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
+    name : str
+        Dotted field name, e.g. ``tug.mass``.
+    value : object
+        The new value, in the field's unit (validated).
+    """
     if "." not in name:
         raise ParamError(f"parameter name {name!r} must be group.field")
     group, key = name.split(".", 1)
@@ -654,8 +754,18 @@ def set_dotted(params: Params, name: str, value: Any) -> Params:
 
 
 def read_toml(path: str | Path, what: str, error: type[Exception] = ParamError) -> dict[str, Any]:
-    """The TOML document at ``path``; ``error`` with a one-line message naming ``what`` and
-    the file if it is missing, unreadable or malformed."""
+    """The TOML document at ``path``.
+
+    Parameters
+    ----------
+    path : str or path
+        The TOML file.
+    what : str
+        What the file is (``parameter file``, ``sweep spec``), for the error message.
+    error : type of Exception
+        Raised with a one-line message naming ``what`` and the file if it is missing,
+        unreadable or malformed.
+    """
     p = Path(path)
     try:
         return tomllib.loads(p.read_text(encoding="utf-8"))
@@ -675,6 +785,11 @@ def parse_set(items: "list[str] | tuple[str, ...]") -> dict[str, dict[str, Any]]
     TOML (``both``) is taken as a string. Raises :class:`ParamError` (one line) for an item
     without ``=`` or without a ``group.field`` name; unknown names and wrong types are
     :func:`apply_overrides`' errors.
+
+    Parameters
+    ----------
+    items : list of str
+        ``group.field=value`` strings.
     """
     out: dict[str, dict[str, Any]] = {}
     for item in items:
@@ -692,7 +807,13 @@ def parse_set(items: "list[str] | tuple[str, ...]") -> dict[str, dict[str, Any]]
 
 
 def merge_overrides(*docs: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
-    """``{group: {field: value}}`` documents merged in order (a later value wins)."""
+    """``{group: {field: value}}`` documents merged in order (a later value wins).
+
+    Parameters
+    ----------
+    *docs : mapping
+        Override documents, earliest first.
+    """
     out: dict[str, dict[str, Any]] = {}
     for doc in docs:
         for group, table in doc.items():
@@ -705,13 +826,25 @@ def merge_overrides(*docs: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
 
 def digest(params: Params) -> str:
     """SHA-256 (hex) of the full resolved parameter set (:func:`as_dict` as canonical JSON):
-    equal sets, equal digests, whatever preset, file or ``--set`` produced them."""
+    equal sets, equal digests, whatever preset, file or ``--set`` produced them.
+
+    Parameters
+    ----------
+    params : Params
+        The resolved parameter set.
+    """
     text = json.dumps(as_dict(params), sort_keys=True, separators=(",", ":"), allow_nan=True)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def describe(params: Params) -> list[dict[str, Any]]:
-    """One row per field: dotted name, value, unit, symbol, source (for docs and reports)."""
+    """One row per field: dotted name, value, unit, symbol, source (for docs and reports).
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
+    """
     rows = []
     for group in dataclasses.fields(params):
         obj = getattr(params, group.name)
@@ -723,5 +856,11 @@ def describe(params: Params) -> list[dict[str, Any]]:
 
 
 def as_dict(params: Params) -> dict[str, dict[str, Any]]:
-    """``{group: {field: value}}``, the shape of a TOML override file."""
+    """``{group: {field: value}}``, the shape of a TOML override file.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
+    """
     return dataclasses.asdict(params)

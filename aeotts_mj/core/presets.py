@@ -281,6 +281,11 @@ assert tuple(_BUILDERS) == PRESETS, "params.PRESETS and presets._BUILDERS name t
 def preset(name: str = "paper") -> Params:
     """A named preset (:data:`aeotts_mj.core.params.PRESETS`), validated.
 
+    Parameters
+    ----------
+    name : str
+        ``paper``, ``paper-model`` or ``b737-800``.
+
     Raises
     ------
     ParamError
@@ -296,7 +301,22 @@ def preset(name: str = "paper") -> Params:
 def load_params(path: str | Path | None = None, preset_name: str = "paper",
                 sets: "list[str] | tuple[str, ...]" = ()) -> Params:
     """The preset with the overrides of the TOML file at ``path`` (if any) and then the
-    ``--set group.field=value`` items ``sets`` (:func:`aeotts_mj.core.params.parse_set`), validated."""
+    ``--set group.field=value`` items ``sets`` (:func:`aeotts_mj.core.params.parse_set`), validated.
+
+    Parameters
+    ----------
+    path : str or path, optional
+        TOML parameter file (tables ``[group]``, keys the field names); None for none.
+    preset_name : str
+        The preset the overrides apply to (:func:`preset`).
+    sets : list of str
+        ``group.field=value`` items, applied after the file (they win).
+
+    Raises
+    ------
+    ParamError
+        One line naming the bad file, item or field.
+    """
     params = preset(preset_name)
     if path is not None:
         params = apply_overrides(params, read_toml(path, "parameter file"), origin=str(path))

@@ -16,7 +16,7 @@ import uuid
 from pathlib import Path
 
 __all__ = [
-    "data_dir", "mjcf_dir", "terrain_dir", "WRITE_CHUNK_BYTES", "write_atomic",
+    "data_dir", "mjcf_dir", "terrain_dir", "write_atomic",
 ]
 
 _PKG = Path(__file__).resolve().parents[1]
@@ -24,7 +24,23 @@ _PKG = Path(__file__).resolve().parents[1]
 
 
 def data_dir(name: str) -> Path:
-    """The directory ``mjcf``, ``terrain`` or ``examples`` of this installation."""
+    """The directory ``mjcf``, ``terrain`` or ``examples`` of this installation.
+
+    Parameters
+    ----------
+    name : str
+        ``mjcf``, ``terrain`` or ``examples``.
+
+    Returns
+    -------
+    Path
+        ``aeotts_mj/data/NAME`` of a wheel, else ``NAME/`` at the top of a source checkout.
+
+    Raises
+    ------
+    FileNotFoundError
+        If neither exists.
+    """
     for candidate in (_PKG / "data" / name, _PKG.parent / name):
         if candidate.is_dir():
             return candidate
@@ -33,10 +49,12 @@ def data_dir(name: str) -> Path:
 
 
 def mjcf_dir() -> Path:
+    """The folder of the shipped MJCF model files (:func:`data_dir` ``("mjcf")``)."""
     return data_dir("mjcf")
 
 
 def terrain_dir() -> Path:
+    """The folder of the shipped runway height fields (:func:`data_dir` ``("terrain")``)."""
     return data_dir("terrain")
 
 

@@ -25,7 +25,7 @@ from aeotts_mj.core.resources import write_atomic  # noqa: F401  (re-exported: r
 
 __all__ = [
     "WHEEL_SIGNALS", "TRAIN_SIGNALS", "COLUMNS", "SENSING_MODEL", "MEMORY_BUDGET_BYTES",
-    "preallocation_bytes", "provenance_lines", "read_csv", "Result", "make_output_dir", "jsonable",
+    "preallocation_bytes", "read_csv", "Result", "make_output_dir", "jsonable",
     "record_estimate", "EXTREMA_THRESHOLD", "PAPER_EXTREMA", "force_extrema", "estimator_metrics",
 ]
 
@@ -61,12 +61,20 @@ preallocates every column for the whole duration cap (one row per control period
 def preallocation_bytes(duration_s: float, control_period_s: float) -> int:
     """Peak memory of a run's result arrays [bytes]: ``2 × (rows) × len(COLUMNS) × 8``, the
     preallocated float64 columns of ``ceil(duration/period) + 1`` rows and the Result's copy
-    (the same row count as ``sim.Simulation.run``)."""
+    (the same row count as ``sim.Simulation.run``).
+
+    Parameters
+    ----------
+    duration_s : float
+        Cap on simulated time [s].
+    control_period_s : float
+        Control period, one result row each [s].
+    """
     rows = int(math.ceil(duration_s / control_period_s - 1e-9)) + 1
     return 2 * rows * len(COLUMNS) * 8
 
 
-def provenance_lines(provenance: dict[str, Any] | None) -> str:
+def _provenance_lines(provenance: dict[str, Any] | None) -> str:
     """``provenance`` as ``# key: value`` comment lines (strings as they are, other values as
     JSON: ``null``, numbers, lists), the head of every CSV ``aeotts run`` writes; read the
     CSV with ``comment="#"`` (pandas ``read_csv``, numpy ``genfromtxt``)."""
@@ -82,6 +90,11 @@ def provenance_lines(provenance: dict[str, Any] | None) -> str:
 def read_csv(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
     """The columns and the head of a CSV written by :meth:`Result.write_csv` or
     :meth:`Result.write_spectrum_csv`.
+
+    Parameters
+    ----------
+    path : str or path
+        The CSV file.
 
     Returns
     -------
@@ -113,7 +126,33 @@ def read_csv(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
 
 @dataclass
 class Result:
-    """Columns of one run plus its description and metrics."""
+    """Columns of one run plus its description and metrics.
+
+    Parameters
+    ----------
+    condition : str
+        Braking condition of the run (``standard``, ``wet``, ``class-c``).
+    controller : str
+        Controller label of the run.
+    seed : int
+        Seed of the run's sensor noise.
+    columns : dict of str to numpy.ndarray
+        One array per column of :data:`COLUMNS` (those present), one row per control period.
+    brake_onset_s : float
+        Simulated time the pilot starts braking [s]; the metrics' window starts there.
+    stopped : bool
+        Whether the aircraft stopped (else the duration cap or a failure ended the run).
+    partial : bool
+        The run failed and the columns hold its samples up to the failure.
+    failure : str
+        The failure's message ('' if none).
+    wall_time_s : float
+        Wall-clock time of the run [s].
+    meta : dict
+        Model facts the metrics need (``aircraft_weight_N``, ``nlg_operator_limit_N``, ...).
+    provenance : dict
+        What produced the run (``aeotts run`` fills it): the CSVs' ``# key: value`` head.
+    """
 
     condition: str
     controller: str
@@ -209,7 +248,7 @@ class Result:
         buf = io.StringIO()
         if self.partial:
             buf.write(f"# PARTIAL RESULT: {self.failure}\n")
-        buf.write(provenance_lines(self.provenance))
+        buf.write(_provenance_lines(self.provenance))
         wr = csv.writer(buf, lineterminator="\n")
         names = [n for n in COLUMNS if n in self.columns]
         wr.writerow(names)
@@ -225,15 +264,37 @@ class Result:
         return load_spectrum(ft) if ft.size >= 3 else []
 
     def write_spectrum_csv(self, path: str | Path) -> Path:
-        """The load spectrum as its own CSV (its rows are cycles, not time samples)."""
+        """The load spectrum as its own CSV (its rows are cycles, not time samples).
+
+        Parameters
+        ----------
+        path : str or path
+            The CSV file, written atomically.
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
         path = Path(path)
-        write_atomic(path, provenance_lines(self.provenance) + spectrum_csv_text(self.load_spectrum()))
+        write_atomic(path, _provenance_lines(self.provenance) + spectrum_csv_text(self.load_spectrum()))
         return path
 
     def write_csv(self, path: str | Path) -> Path:
         """Write the CSV atomically (temporary file, then rename). A partial run's file
         starts with a ``# PARTIAL RESULT`` line and is named ``*.partial.csv``; writing a
-        complete ``NAME.csv`` removes a stale ``NAME.partial.csv`` of an earlier run."""
+        complete ``NAME.csv`` removes a stale ``NAME.partial.csv`` of an earlier run.
+
+        Parameters
+        ----------
+        path : str or path
+            The CSV file (``.partial.csv`` replaces ``.csv`` for a partial run).
+
+        Returns
+        -------
+        Path
+            The file written (the ``.partial.csv`` name for a partial run).
+        """
         path = Path(path)
         if self.partial and not path.name.endswith(".partial.csv"):
             path = path.with_name(path.stem + ".partial.csv")
@@ -249,8 +310,22 @@ def _fmt(v) -> str:
 
 
 def make_output_dir(path: str | Path, error: type[Exception], label: str | None = None) -> Path:
-    """Create the folder ``path`` (and its parents) and check that it is writable; ``error``
-    with a one-line message naming it (``label``, default the path) otherwise."""
+    """Create the folder ``path`` (and its parents) and check that it is writable.
+
+    Parameters
+    ----------
+    path : str or path
+        The output folder.
+    error : type of Exception
+        Raised with a one-line message if the folder cannot be created or is not writable.
+    label : str, optional
+        How the message names the folder (default: the path).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     p = Path(path)
     name = label if label is not None else str(p)
     try:
@@ -265,7 +340,13 @@ def make_output_dir(path: str | Path, error: type[Exception], label: str | None 
 def jsonable(x: Any) -> Any:
     """``x`` with numpy scalars as Python numbers, paths as strings, tuples as lists and
     non-finite floats as None (JSON has no NaN): what every ``--json`` and results file
-    writes."""
+    writes.
+
+    Parameters
+    ----------
+    x : object
+        A value, or a dict, list or tuple of them (converted recursively).
+    """
     if isinstance(x, dict):
         return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -280,7 +361,17 @@ def jsonable(x: Any) -> Any:
 
 
 def record_estimate(c: dict[str, np.ndarray], k: int, est) -> None:
-    """Write the estimate ``est`` (or its absence) into row ``k`` of the columns ``c``."""
+    """Write the estimate ``est`` (or its absence) into row ``k`` of the columns ``c``.
+
+    Parameters
+    ----------
+    c : dict of str to numpy.ndarray
+        The run's preallocated columns (changed in place).
+    k : int
+        Row index.
+    est : Estimate or None
+        The estimator's output at this row; None marks the row ``ft_est_valid = 0``.
+    """
     if est is not None:
         c["ft_est_N"][k] = est.Ft
         c["tug_speed_est_mps"][k] = est.v1
@@ -304,7 +395,15 @@ extrema (the contract's decision of 2026-12-17)."""
 
 def force_extrema(ft: np.ndarray, threshold_frac: float = EXTREMA_THRESHOLD) -> np.ndarray:
     """Indices of the local extrema of ``ft`` whose magnitude exceeds ``threshold_frac``
-    of the peak |ft|."""
+    of the peak |ft|.
+
+    Parameters
+    ----------
+    ft : numpy.ndarray
+        Force history [N].
+    threshold_frac : float
+        Smallest magnitude counted, as a fraction of the peak |ft| [-].
+    """
     if ft.size < 3:
         return np.zeros(0, dtype=int)
     peak = np.max(np.abs(ft))
@@ -327,6 +426,13 @@ def estimator_metrics(c: dict[str, np.ndarray], wmask: np.ndarray) -> dict[str, 
     * ``est_extrema_abs_error_N``: :math:`\max_{k∈E} |\hat F_t − F_t|_k`;
 
     NaN where the true force has no extremum. Also the force, speed and distance errors.
+
+    Parameters
+    ----------
+    c : dict of str to numpy.ndarray
+        The run's columns (``ft_N``, ``ft_est_N``, ``ft_est_valid``, speeds and positions).
+    wmask : numpy.ndarray of bool
+        The braking window (:meth:`Result.window`).
     """
     if "ft_est_valid" not in c or not np.any(c["ft_est_valid"][wmask] > 0):
         return {}
