@@ -35,7 +35,18 @@ __all__ = [
 
 
 class HydraulicBrake:
-    """One tug brake circuit. State: the brake pressure ``p`` [Pa]."""
+    """One tug brake circuit. State: the brake pressure ``p`` [Pa].
+
+    The pressure follows the command as a first-order lag of time constant
+    ``bp.tug_time_constant``, rate-limited to ``bp.tug_pressure_rate_max``.
+
+    Parameters
+    ----------
+    bp : BrakeParams
+        The brake parameters.
+    period : float
+        Control period, the length of one :meth:`step` [s].
+    """
 
     def __init__(self, bp: BrakeParams, period: float):
         self.bp = bp
@@ -44,7 +55,14 @@ class HydraulicBrake:
         self.p = 0.0
 
     def step(self, p_cmd: float) -> float:
-        """Advance one control period under the command ``p_cmd`` [Pa]; return T_cap [N·m]."""
+        """Advance one control period under the command ``p_cmd`` [Pa]; return T_cap [N·m].
+
+        Parameters
+        ----------
+        p_cmd : float
+            Commanded brake pressure [Pa], clipped to [0, ``tug_pressure_max``];
+            non-finite raises :class:`FloatingPointError`.
+        """
         bp = self.bp
         if not math.isfinite(p_cmd):
             raise FloatingPointError("non-finite brake pressure command")
@@ -68,6 +86,13 @@ class AntiSkid:
     r(t) = min(1, t/T_ramp), and the target slip is the slip at which the main tyre's
     steady-state force equals F_ref (``tire.inverse_slip``, stable branch); after the
     ramp it is the slip of peak friction λ*(v).
+
+    Parameters
+    ----------
+    bp : BrakeParams
+        The brake parameters (``aircraft_ramp_time``).
+    main_tire : TireParams
+        The main-gear tyre.
     """
 
     def __init__(self, bp: BrakeParams, main_tire):
@@ -75,7 +100,19 @@ class AntiSkid:
         self.tire = main_tire
 
     def target_slip(self, t_since_onset: float, v: float, F_n: float, scale: float) -> float:
-        """λ_ref [-] at time ``t_since_onset`` [s] after onset, speed v [m/s], load F_n [N]."""
+        """The target slip λ_ref [-] of the main wheel (0 before onset or without load).
+
+        Parameters
+        ----------
+        t_since_onset : float
+            Time since brake onset [s].
+        v : float
+            Aircraft speed [m/s].
+        F_n : float
+            Normal load of the main wheel [N].
+        scale : float
+            Surface friction scale of the wheel [-] (1 on a dry runway).
+        """
         if t_since_onset < 0.0 or F_n <= 0.0:
             return 0.0
         ramp = min(1.0, t_since_onset / self.bp.aircraft_ramp_time)

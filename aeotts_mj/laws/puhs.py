@@ -35,6 +35,17 @@ def contact_force(dl: float, dl_dot: float, k: float, c: float) -> float:
     """Compression-only spring-damper force [N] of one contact.
 
     ``F = max(0, k·Δl + c·dΔl/dt)`` while the contact is compressed (Δl > 0), else 0.
+
+    Parameters
+    ----------
+    dl : float
+        Compression Δl of the contact [m] (positive compressed).
+    dl_dot : float
+        Its rate of change [m/s].
+    k : float
+        Contact stiffness [N/m].
+    c : float
+        Contact damping [N·s/m].
     """
     if dl <= 0.0:
         return 0.0
@@ -75,12 +86,28 @@ def clamp_forces(rx: float, rz: float, vx: float, vz: float, normals, precompres
 
 
 def longitudinal_stiffness(k: float, front_angle_deg: float, rear_angle_deg: float) -> float:
-    """dFt/dx with both baffles in contact: k3·(cos²α1 + cos²α2) [N/m]."""
+    """dFt/dx with both baffles in contact: k3·(cos²α1 + cos²α2) [N/m].
+
+    Parameters
+    ----------
+    k : float
+        Contact stiffness k3 [N/m].
+    front_angle_deg, rear_angle_deg : float
+        Baffle angles α1, α2 [deg].
+    """
     a1, a2 = math.radians(front_angle_deg), math.radians(rear_angle_deg)
     return k * (math.cos(a1) ** 2 + math.cos(a2) ** 2)
 
 
 def vertical_stiffness(k: float, front_angle_deg: float, rear_angle_deg: float) -> float:
-    """dF_GF/dz (downwards) with all three contacts engaged: k3·(sin²α1 + sin²α2 + 1) [N/m]."""
+    """dF_GF/dz (downwards) with all three contacts engaged: k3·(sin²α1 + sin²α2 + 1) [N/m].
+
+    Parameters
+    ----------
+    k : float
+        Contact stiffness k3 [N/m].
+    front_angle_deg, rear_angle_deg : float
+        Baffle angles α1, α2 [deg].
+    """
     a1, a2 = math.radians(front_angle_deg), math.radians(rear_angle_deg)
     return k * (math.sin(a1) ** 2 + math.sin(a2) ** 2 + 1.0)

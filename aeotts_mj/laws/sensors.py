@@ -41,17 +41,40 @@ def accel_delay(timestep: float) -> float:
     estimator's measurement model is told the lag instead (estimator.py, (6)). A digital
     accelerometer that averages its internal samples does the same with its own sample
     period. A continuous-time plant (analytic.py) has no lag.
+
+    Parameters
+    ----------
+    timestep : float
+        Physics step h [s].
     """
     return 0.5 * timestep
 
 
 def accel_noise_std(sp: SensorParams, period: float) -> float:
-    """Standard deviation of an accelerometer's mean over ``period`` [m/s²]: n/√(2T)."""
+    """Standard deviation of an accelerometer's mean over ``period`` [m/s²]: n/√(2T).
+
+    Parameters
+    ----------
+    sp : SensorParams
+        The sensor parameters (noise density n [m/s²/√Hz]).
+    period : float
+        Averaging period T [s] (the control period).
+    """
     return sp.accel_noise_density / math.sqrt(2.0 * period)
 
 
 class Sensors:
-    """The tug's sensors for a run of control period ``period`` [s] and ``seed``."""
+    """The tug's sensors for a run of control period ``period`` [s] and ``seed``.
+
+    Parameters
+    ----------
+    sp : SensorParams
+        The sensor parameters.
+    seed : int
+        The run's seed; the noise uses its sub-stream :data:`SENSOR_STREAM`.
+    period : float
+        Control period [s], the accelerometers' averaging time.
+    """
 
     def __init__(self, sp: SensorParams, seed: int, period: float):
         self.sp = sp
@@ -60,7 +83,20 @@ class Sensors:
         self.rng = np.random.default_rng([seed, SENSOR_STREAM])
 
     def measure(self, a_tug: float, a_aircraft: float, omegas: tuple[float, float, float]):
-        """Noisy (a1, a2) [m/s²] and the three wheel spin rates [rad/s] (tug front, rear, main)."""
+        """Noisy (a1, a2) [m/s²] and the three wheel spin rates [rad/s] (tug front, rear, main).
+
+        Parameters
+        ----------
+        a_tug, a_aircraft : float
+            True mean accelerations of the tug and the aircraft over the period [m/s²].
+        omegas : tuple of three float
+            True wheel spin rates (tug front, tug rear, main) [rad/s].
+
+        Returns
+        -------
+        tuple
+            ``(a1, a2, (ω_front, ω_rear, ω_main))`` with noise added.
+        """
         na = self.rng.normal(0.0, 1.0, 2) * self.sa
         nw = self.rng.normal(0.0, 1.0, 3) * self.sw
         return (a_tug + na[0], a_aircraft + na[1],

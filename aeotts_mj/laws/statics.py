@@ -34,6 +34,23 @@ class Statics:
     Tug (moments about the rear axle, l1 + lr apart):
 
         F_front = (m1·g·lr + W_nose·l3)/(l1 + lr),   F_rear = m1·g + W_nose − F_front
+
+    Parameters
+    ----------
+    tug_front, tug_rear : float
+        Static loads on the tug's front and rear axle F_front, F_rear [N].
+    puhs : float
+        Load the nose wheel puts on the PUHS, W_nose [N].
+    main_gear : float
+        Load on the main-gear tyres, W_main [N].
+    nlg_strut, mlg_strut : float
+        Sprung mass's loads on the nose and main struts (without the unsprung masses) [N].
+    baffle_front, baffle_rear, baseplate : float
+        Contact normal forces N1, N2, N3 of the PUHS [N].
+    nose_wheel_centre_height : float
+        Height of the nose wheel centre above the runway [m].
+    tug_front_free_radius, tug_rear_free_radius, main_free_radius : float
+        Unloaded radius of each tyre: the loaded radius plus its static deflection [m].
     """
 
     tug_front: float
@@ -51,11 +68,18 @@ class Statics:
     main_free_radius: float
 
     def as_dict(self) -> dict[str, float]:
+        """Every field as ``{name: float}`` [N or m, as the field]."""
         return {k: float(v) for k, v in self.__dict__.items()}
 
 
 def statics(p: Params) -> Statics:
-    """The closed-form statics of ``p`` (see :class:`Statics`)."""
+    """The closed-form statics of ``p`` (see :class:`Statics`).
+
+    Parameters
+    ----------
+    p : Params
+        The parameter set.
+    """
     t, a, gr, pu = p.tug, p.aircraft, p.gear, p.puhs
     span = a.cg_to_nose_wheel + a.cg_to_main_wheel
     nlg_strut = a.mass * G * a.cg_to_main_wheel / span
@@ -93,6 +117,17 @@ def rigid_start(q_front: float, q_rear: float, q_main: float, l_front: float, l_
     the tilted seat is (``seat``: its (x, z) from the tug CG [m], rotated exactly: a stiff
     clamp's pre-compression can be nanometres), and the aircraft pitches by θ2 = (q_m −
     z3)/(l_n + l_m) (``l_nose``, ``l_main``: aircraft CG to the gears [m]).
+
+    Parameters
+    ----------
+    q_front, q_rear, q_main : float
+        Road heights under the tug's front and rear wheels and the main wheel [m].
+    l_front, l_rear : float
+        Tug CG to its front and rear axle [m].
+    l_nose, l_main : float
+        Aircraft CG to the nose and main gear [m].
+    seat : tuple of (float, float)
+        The PUHS seat's (x, z) from the tug CG [m].
 
     Returns
     -------

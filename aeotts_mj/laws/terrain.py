@@ -78,12 +78,9 @@ from aeotts_mj.core.resources import terrain_dir, write_atomic
 
 __all__ = [
     "GENERATOR_VERSION", "FORMAT_VERSION", "GQ_CLASS_A_M3", "GQ_CLASS_RATIO", "GQ_CLASS_NAMES",
-    "RoughnessClass", "GQ_N0_CLASSES", "SHIPPED_CLASSES", "SEED_MAX", "SYNTH_BLOCK_SAMPLES",
-    "SYNTH_BLOCKS_PER_BATCH", "MAX_COLUMNS", "MAX_HARMONICS", "GRID_REL_TOL", "NYQUIST_FRACTION",
-    "W_LOG_TOL", "FILE_MODE", "HFIELD_NROW", "HEADER_BYTES", "SAMPLE_BYTES", "HFIELD_HALF_WIDTH_M",
-    "HFIELD_BASE_M", "HFIELD_FLAT_RANGE_M", "WELCH_SEGMENTS", "WELCH_WINDOW", "FIT_EDGE_BINS",
-    "FIT_BANDS_PER_OCTAVE", "FIT_MIN_BANDS", "SIDECAR_KEYS", "LEGACY_SIDECAR_KEYS", "META_KEYS",
-    "TerrainError", "classify", "psd", "band_rms", "harmonics", "amplitudes", "Profile",
+    "RoughnessClass", "GQ_N0_CLASSES", "SHIPPED_CLASSES", "SEED_MAX", "MAX_COLUMNS",
+    "MAX_HARMONICS", "HFIELD_NROW", "HEADER_BYTES", "SAMPLE_BYTES", "HFIELD_HALF_WIDTH_M",
+    "HFIELD_BASE_M", "SIDECAR_KEYS", "META_KEYS", "TerrainError", "classify", "psd", "band_rms", "harmonics", "amplitudes", "Profile",
     "synthesize", "mean_square_statistics", "sidecar", "write_hfield", "read_hfield", "regenerate",
     "psd_check", "flat_profile", "hfield_placement", "shipped_runway", "load_runway",
     "build_shipped", "cli_generate", "cli_check", "main",
@@ -112,6 +109,15 @@ class RoughnessClass:
 
     A class holds ``lower_m3 <= Gq(n0) < upper_m3``; the bounds are the geometric
     mean divided and multiplied by ``sqrt(GQ_CLASS_RATIO) = 2``.
+
+    Parameters
+    ----------
+    name : str
+        Class letter, ``A`` (smoothest) to ``H``.
+    gq_n0_m3 : float
+        Geometric mean of the class's Gq(n0) [m³].
+    lower_m3, upper_m3 : float
+        The class's bounds on Gq(n0) [m³] (0 below A, infinity above H).
     """
 
     name: str
@@ -315,6 +321,11 @@ def harmonics(params: RunwayParams | None = None) -> tuple[np.ndarray, float]:
     """The centre frequencies ``n_mid,i = n_min + (i − 1/2)·Δn`` [cycle/m] and ``Δn``.
 
     ``Δn = (n_max − n_min)/m`` with ``m = params.n_harmonics`` equal intervals.
+
+    Parameters
+    ----------
+    params : RunwayParams, optional
+        Band (n_min, n_max [cycle/m]) and ``n_harmonics``; the defaults if omitted.
     """
     p = params or RunwayParams()
     dn = (p.n_max - p.n_min) / p.n_harmonics
@@ -322,7 +333,15 @@ def harmonics(params: RunwayParams | None = None) -> tuple[np.ndarray, float]:
 
 
 def amplitudes(gq_n0: float, params: RunwayParams | None = None) -> np.ndarray:
-    """Harmonic amplitudes ``A_i = sqrt(2·Gq(n_mid,i)·Δn)`` [m] of Eq. 38."""
+    """Harmonic amplitudes ``A_i = sqrt(2·Gq(n_mid,i)·Δn)`` [m] of Eq. 38.
+
+    Parameters
+    ----------
+    gq_n0 : float
+        Gq(n0) [m³].
+    params : RunwayParams, optional
+        Band, n0 [cycle/m], w [-] and ``n_harmonics``; the defaults if omitted.
+    """
     p = params or RunwayParams()
     n_mid, dn = harmonics(p)
     return np.sqrt(2.0 * psd(n_mid, gq_n0, p.n0, p.waviness) * dn)
@@ -389,7 +408,7 @@ def _check_params(p: RunwayParams) -> None:
 class Profile:
     """A runway profile sampled on a uniform grid.
 
-    Attributes
+    Parameters
     ----------
     x0 : float
         World x of the first sample [m].
@@ -453,6 +472,11 @@ class Profile:
 
         ``q(x) = h_j + (t − j)·(h_{j+1} − h_j)`` with ``t = (x − x0)/dx``,
         ``j = floor(t)``; vectorised; NaN in gives NaN out.
+
+        Parameters
+        ----------
+        x : float or numpy.ndarray
+            World x [m].
         """
         t = (np.asarray(x, dtype=np.float64) - self.x0) / self.dx
         out = np.interp(t, np.arange(self.n, dtype=np.float64), self.heights)
@@ -463,6 +487,11 @@ class Profile:
 
         At a sample the segment to the right is used (the last segment at ``x_end``);
         outside ``[x0, x_end]`` the slope is 0, consistent with :meth:`height_at`.
+
+        Parameters
+        ----------
+        x : float or numpy.ndarray
+            World x [m].
         """
         t = (np.asarray(x, dtype=np.float64) - self.x0) / self.dx
         seg = np.diff(self.heights) / self.dx
@@ -562,6 +591,12 @@ def mean_square_statistics(params: RunwayParams | None = None) -> dict[str, floa
 
     Both are independent of the class (they scale with Gq(n0)).
 
+    Parameters
+    ----------
+    params : RunwayParams, optional
+        Band, n0, w, ``n_harmonics``, length and resolution of the record; the defaults
+        if omitted.
+
     Returns
     -------
     dict
@@ -617,6 +652,14 @@ def sidecar(profile: Profile, bin_bytes: bytes | None = None) -> dict[str, Any]:
 
     ``z_min_m``, ``z_max_m`` and ``rms_m`` are those of the float32 data as stored [m];
     ``rms_band_m`` is :func:`band_rms` of the class [m]; ``sha256`` is of the ``.bin``.
+
+    Parameters
+    ----------
+    profile : Profile
+        A synthesised profile (its ``meta`` carries every :data:`META_KEYS`).
+    bin_bytes : bytes, optional
+        The ``.bin`` contents already encoded (for the digest); encoded from ``profile``
+        if omitted.
     """
     missing = [k for k in META_KEYS if k not in profile.meta]
     if missing:
@@ -794,6 +837,11 @@ def _params_from(doc: Mapping[str, Any]) -> RunwayParams:
 def regenerate(json_path: str | os.PathLike) -> Profile:
     """Rebuild a profile from its sidecar alone; writing it gives byte-identical files.
 
+    Parameters
+    ----------
+    json_path : str or PathLike
+        The sidecar, ``NAME.json`` (or ``NAME``, ``NAME.bin``: the ``.json`` beside it).
+
     Raises
     ------
     TerrainError
@@ -828,6 +876,11 @@ def psd_check(profile_or_path: Profile | str | os.PathLike) -> dict[str, Any]:
        bands' geometric centres ``n_b``.
     3. Classify the fitted Gq(n0) (:func:`classify`); also fit with ``w`` fixed at the
        meta's (ISO 8608 style) for reference.
+
+    Parameters
+    ----------
+    profile_or_path : Profile or str or PathLike
+        A profile, or a ``.bin`` file (read with :func:`read_hfield`).
 
     Returns
     -------
@@ -892,6 +945,11 @@ def flat_profile(runway: RunwayParams) -> Profile:
 
     The ground of the static and linearisation checks (``crosscheck``) and the analytic
     model's default road.
+
+    Parameters
+    ----------
+    runway : RunwayParams
+        Its ``start_x``, ``length`` and ``resolution`` [m] set the grid.
     """
     n = int(round(runway.length / runway.resolution)) + 1
     return Profile(x0=runway.start_x, dx=runway.resolution, heights=np.zeros(n), meta={"class": "flat", "seed": 0})
@@ -913,6 +971,7 @@ def hfield_placement(profile: Profile, half_width: float = HFIELD_HALF_WIDTH_M,
     Parameters
     ----------
     profile : Profile
+        The runway profile.
     half_width : float
         ``size[1]`` [m]: rows at ``y = ±half_width``.
     base : float
@@ -938,6 +997,11 @@ def _shipped_name(runway_class: str, seed: int) -> str:
 
 def shipped_runway(runway_class: str) -> Path:
     """The shipped ``.bin`` of class ``"A"`` or ``"C"`` (seed ``RunwayParams().seed``).
+
+    Parameters
+    ----------
+    runway_class : str
+        ``"A"`` or ``"C"`` (:data:`SHIPPED_CLASSES`).
 
     Raises
     ------
@@ -975,6 +1039,15 @@ def load_runway(runway_class: str, seed: int, params: RunwayParams | None = None
     equal ``runway_class``, ``seed`` and ``params``; ``params.seed`` is not compared
     (``seed`` is the one used). Otherwise the profile is synthesised, so another seed
     gives another runway; both routes give identical profiles for the same inputs.
+
+    Parameters
+    ----------
+    runway_class : str
+        Roughness class, ``"A"`` … ``"H"``.
+    seed : int
+        Seed of the harmonics' phases, in [0, :data:`SEED_MAX`].
+    params : RunwayParams, optional
+        The other generation inputs; the defaults if omitted.
 
     Raises
     ------
@@ -1070,6 +1143,11 @@ def cli_generate(runway_class: str, seed: int, length: float | None = None,
 def cli_check(path: str | os.PathLike) -> dict[str, Any]:
     """``aeotts terrain check``: validate a file pair and fit its PSD.
 
+    Parameters
+    ----------
+    path : str or PathLike
+        ``NAME``, ``NAME.bin`` or ``NAME.json`` of the pair.
+
     Returns
     -------
     dict
@@ -1091,7 +1169,18 @@ def cli_check(path: str | os.PathLike) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m aeotts_mj.laws.terrain [DIR]``: rebuild the shipped runways (in DIR)."""
+    """``python -m aeotts_mj.laws.terrain [DIR]``: rebuild the shipped runways (in DIR).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (``[DIR]``); ``sys.argv[1:]`` if None.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     args = sys.argv[1:] if argv is None else argv
     for bp, jp in build_shipped(args[0] if args else None):
         doc = json.loads(jp.read_text(encoding="utf-8"))
