@@ -12,7 +12,9 @@ class in it that the module defines, and every public method of those classes:
 
 The fields of a parameter dataclass (``core/params.py``) are documented by the metadata
 every field carries (unit, source, description), which ``aeotts info`` and the docs
-print; a dataclass whose fields have none describes them in the class docstring.
+print; a dataclass whose fields have none describes them in the class docstring, under
+Parameters or Attributes (numpydoc's section for a class's attributes, which a
+dataclass's fields are as well as its constructor's arguments).
 """
 
 from __future__ import annotations
@@ -31,13 +33,13 @@ MODULES = sorted(
     for p in PKG.rglob("*.py") if p.name not in ("__init__.py", "__main__.py"))
 
 
-def _documented(doc: str | None) -> set[str]:
+def _documented(doc: str | None, sections: tuple[str, ...] = ("Parameters", "Other Parameters")) -> set[str]:
     """The argument names a numpydoc docstring's Parameters sections describe."""
     if not doc:
         return set()
     parsed = NumpyDocString(inspect.cleandoc(doc))
     names: set[str] = set()
-    for section in ("Parameters", "Other Parameters"):
+    for section in sections:
         for p in parsed[section]:
             for n in p.name.split(","):
                 n = n.strip().lstrip("*")
@@ -55,9 +57,13 @@ def _arguments(fn) -> list[str]:
 
 
 def _field_documented(cls) -> set[str]:
+    """The fields of a dataclass that carry metadata or that its docstring's Attributes
+    section describes: a dataclass's constructor arguments are its fields, and numpydoc
+    documents a class's attributes under Attributes, so either section covers them."""
     if not dataclasses.is_dataclass(cls):
         return set()
-    return {f.name for f in dataclasses.fields(cls) if f.metadata}
+    described = _documented(cls.__doc__, ("Attributes",))
+    return {f.name for f in dataclasses.fields(cls) if f.metadata or f.name in described}
 
 
 def _problems(module: str) -> list[str]:
@@ -132,3 +138,17 @@ def test_the_checker_sees_a_missing_argument():
             Times [s].
         """
     assert _documented(g.__doc__) == {"t", "t_onset"}
+
+    @dataclasses.dataclass
+    class D:
+        """A pair.
+
+        Attributes
+        ----------
+        a : float
+            First [m].
+        """
+        a: float
+        b: float
+    # a field the Attributes section leaves out is still missing
+    assert _field_documented(D) == {"a"}
