@@ -44,15 +44,25 @@ class ModelError(UserError, RuntimeError):
     """The MJCF files are missing or broken, or the model does not compile."""
 
 
-# Small rotational inertia given to bodies that have no rotational DOF of their own
-# (the NLG and MLG unsprung masses slide along their struts): a radius of gyration of
-# UNSPRUNG_GYRATION_RADIUS m. The paper treats them as point masses.
 UNSPRUNG_GYRATION_RADIUS = 0.05  # m
+"""Radius of gyration [m] of the small rotational inertia given to bodies that have no
+rotational DOF of their own (the NLG and MLG unsprung masses slide along their struts).
+The paper treats them as point masses."""
 
 
 @dataclass(frozen=True)
 class PuhsGeometry:
-    """The clamp as compiled: contact normals (tug frame, from contact point to seat)."""
+    """The clamp as compiled: contact normals (tug frame, from contact point to seat).
+
+    Parameters
+    ----------
+    seat : tuple of (float, float)
+        (x, z) of the seat in the tug frame [m].
+    normals : tuple of three (float, float)
+        Unit contact normals (nx, nz) of the front baffle, rear baffle and baseplate.
+    precompression : tuple of three float
+        Compression Δl_i of each contact with the nose wheel at the seat [m].
+    """
 
     seat: tuple[float, float]                 # (x, z) of the seat in the tug frame [m]
     normals: tuple[tuple[float, float], ...]  # unit (nx, nz) for front, rear, base
@@ -66,7 +76,25 @@ class PuhsGeometry:
 
 @dataclass
 class Handles:
-    """Ids and addresses of everything Python touches, resolved once by name."""
+    """Ids and addresses of everything Python touches, resolved once by name.
+
+    Parameters
+    ----------
+    body : dict of str to int
+        Body ids by name.
+    qpos : dict of str to int
+        ``qpos`` addresses by joint name.
+    dof : dict of str to int
+        DOF (``qvel``) addresses by joint name.
+    act : dict of str to int
+        Actuator ids by name.
+    site : dict of str to int
+        Site ids by name.
+    hfield : int
+        Id of the runway heightfield.
+    runway_geom : int
+        Id of the geom that carries the heightfield.
+    """
 
     body: dict[str, int]
     qpos: dict[str, int]
@@ -79,7 +107,23 @@ class Handles:
 
 @dataclass
 class AeottsModel:
-    """A compiled model with its parameter set, runway, handles and statics."""
+    """A compiled model with its parameter set, runway, handles and statics.
+
+    Parameters
+    ----------
+    params : Params
+        The validated parameter set it was built for.
+    mj : mujoco.MjModel
+        The compiled MuJoCo model.
+    handles : Handles
+        Its ids and addresses.
+    statics : Statics
+        The closed-form static loads of ``params``, on which the home keyframe is built.
+    puhs : PuhsGeometry
+        The clamp as compiled.
+    profile : terrain.Profile
+        The runway (duck-typed: ``x0``, ``dx`` [m], ``heights`` [m]).
+    """
 
     params: Params
     mj: mujoco.MjModel
