@@ -31,6 +31,8 @@ from aeotts_mj.core.errors import UserError
 from aeotts_mj.core.params import CONDITIONS, CONTROLLERS, PRESETS, ParamError, SimParams
 from aeotts_mj.core.result import jsonable
 
+__all__ = ["main"]
+
 EXIT_OK, EXIT_BAD_INPUT, EXIT_SIM_FAILED = 0, 2, 3
 STUDY_STOP_HELP = ("Each case stops when the aircraft's speed, after brake onset, falls below sim.stop_speed "
                    "(0.05 m/s), or at sim.max_duration.")
@@ -751,6 +753,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The ``aeotts`` command line (``python -m aeotts_mj``): parse ``argv`` and run the command.
+
+    A user's mistake (a :class:`~aeotts_mj.core.errors.UserError` or a missing file) is
+    one line on stderr and exit 2; a failed simulation of a command without partial output
+    of its own is one line with the simulated time reached and exit 3; an interrupt is
+    exit 130 (``reproduce`` and ``sweep``: 130 on SIGINT, 143 on SIGTERM).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program name; ``sys.argv[1:]`` if None.
+
+    Returns
+    -------
+    int
+        The exit status: 0 success, 2 bad input, 3 simulation failed (``aeotts run``
+        writes its partial result first), 130 or 143 interrupted.
+    """
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)

@@ -194,7 +194,25 @@ GAINS_FILE = Path(__file__).resolve().parent / "data_pi_gains.toml"
 
 @dataclass(frozen=True)
 class Rig:
-    """The wheel-on-drum plant of the experiment (all SI)."""
+    """The wheel-on-drum plant of the experiment (all SI).
+
+    Parameters
+    ----------
+    R : float
+        Rolling radius of the wheel [m].
+    J : float
+        Wheel inertia [kg·m²].
+    F_n : float
+        Normal load of the wheel on the drum [N].
+    v : float
+        Drum surface speed [m/s].
+    scale : float
+        Surface friction scale [-].
+    dt : float
+        Physics step [s].
+    substeps : int
+        Physics steps per control period.
+    """
 
     R: float          # rolling radius [m]
     J: float          # wheel inertia [kg·m²]
@@ -206,7 +224,18 @@ class Rig:
 
 
 def rig_from_params(params: Params) -> tuple[Rig, Any]:
-    """The experiment's rig and tyre parameters from a parameter set."""
+    """The experiment's rig and tyre parameters from a parameter set.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set (tug wheel, tyre, static load of :data:`ZN_WHEEL`, time step).
+
+    Returns
+    -------
+    tuple of (Rig, TireParams)
+        The rig and the tug's tyre.
+    """
     st = statics(params)
     F_n = st.tug_rear if ZN_WHEEL == "tug_rear" else st.tug_front
     t = params.tug
@@ -219,7 +248,13 @@ def experiment_inputs(params: Params) -> dict[str, Any]:
     """Everything the experiment's result depends on, from ``params`` and this module:
     the rig (with the rear wheel's static load), the tug tyre, the tug brake's fields
     (``brakes.tug_*``), ``control.slip_filter_tau``, the ``ZN_*`` constants and
-    :data:`TUNE_VERSION`."""
+    :data:`TUNE_VERSION`.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
+    """
     rig, tp = rig_from_params(params)
     b = params.brakes
     return {"tune_version": TUNE_VERSION, "rig": dataclasses.asdict(rig), "tug_tire": dataclasses.asdict(tp),
@@ -247,7 +282,18 @@ def _canonical(x: Any) -> Any:
 
 def inputs_digest(params: Params) -> str:
     """A short SHA-256 digest of :func:`experiment_inputs`, its floats rounded to
-    :data:`DIGEST_DIGITS` significant digits (equal inputs, equal digest on any machine)."""
+    :data:`DIGEST_DIGITS` significant digits (equal inputs, equal digest on any machine).
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
+
+    Returns
+    -------
+    str
+        The first 16 hex digits of the SHA-256.
+    """
     text = json.dumps(_canonical(experiment_inputs(params)), sort_keys=True, allow_nan=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
@@ -257,6 +303,18 @@ def operating_point(rig: Rig, tp) -> tuple[float, float, float, float]:
 
     The holding pressure p0 = μ0·F_n·R/G_T is set by the caller's brake gain; here the
     brake torque τ0 = μ0·F_n·R [N·m] is returned in its place (the caller divides).
+
+    Parameters
+    ----------
+    rig : Rig
+        The wheel on the drum.
+    tp : TireParams
+        The wheel's tyre.
+
+    Returns
+    -------
+    tuple of four float
+        (λ0 [-], μ0 [-], z0 [m], τ0 [N·m]).
     """
     lam_pk, mu_pk = tire_mod.peak(rig.v, tp, rig.scale)
     lam0, _ = tire_mod.inverse_slip(ZN_UTILISATION * mu_pk * rig.F_n, rig.F_n, rig.v, tp, rig.scale)
@@ -269,7 +327,13 @@ def operating_point(rig: Rig, tp) -> tuple[float, float, float, float]:
 
 class UntunableError(ParamError):
     """The experiment finds no ultimate gain for a parameter set (a bad input: the brake, tyre
-    or rig cannot make the P-only loop oscillate)."""
+    or rig cannot make the P-only loop oscillate).
+
+    Parameters
+    ----------
+    reason : str
+        Why, completing the message "cannot tune the PI slip loop for these parameters: ...".
+    """
 
     def __init__(self, reason: str):
         super().__init__(f"cannot tune the PI slip loop for these parameters: {reason}")
@@ -284,6 +348,19 @@ def rig_period(rig: Rig, tp, W: float, z: float, cap: float) -> tuple[float, flo
     pitch, on a surface moving at the constant speed ``rig.v``: the spin equation with the
     stick-consistent friction brake and the LuGre damping term solved implicitly, then the
     bristle state updated exactly at the new slip velocity.
+
+    Parameters
+    ----------
+    rig : Rig
+        The wheel on the drum.
+    tp : TireParams
+        The wheel's tyre (LuGre constants).
+    W : float
+        Wheel speed at the start of the period [rad/s].
+    z : float
+        Bristle state at the start of the period [m].
+    cap : float
+        Brake torque capacity, held over the period [N·m].
     """
     s0, s1, s2 = tp.sigma0, tp.sigma1, tp.sigma2
     mu_c, dmu, inv_vs, psi, kappa = tp.mu_c, tp.mu_s - tp.mu_c, 1.0 / tp.v_s, tp.psi, tp.kappa
@@ -321,6 +398,18 @@ def simulate_rig(params: Params, control, observe: float = ZN_OBSERVE,
     the controller is called once per control period with the reference (λ0, plus
     ``step`` from ``ZN_STEP_TIME`` on) and the slip at the end of the period
     (:func:`rig_period`).
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set of the rig (:func:`rig_from_params`) and the brake.
+    control : callable
+        ``control(ref, lam) -> p_cmd``: the controller, from the slip reference and the
+        slip [-] to the brake pressure command [Pa].
+    observe : float
+        Observation window after the reference step [s].
+    step : float
+        Step of the slip reference [-].
 
     Returns
     -------
@@ -361,6 +450,17 @@ def simulate_p_only(params: Params, K: float, observe: float = ZN_OBSERVE,
 
     The reference steps by ``step`` [-]. Returns ``(t, lam)``: the control instants [s]
     after the reference step and the slip there (:func:`simulate_rig`).
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set of the rig and the brake.
+    K : float
+        Proportional gain [Pa per unit slip].
+    observe : float
+        Observation window after the reference step [s].
+    step : float
+        Step of the slip reference [-].
     """
     rig, tp = rig_from_params(params)
     p0 = operating_point(rig, tp)[3] / params.brakes.tug_torque_gain
@@ -390,6 +490,11 @@ def loop_matrices(params: Params) -> tuple[np.ndarray, np.ndarray]:
     :math:`p_{cmd} = −K\,λ_f'`. Then
 
     .. math:: x' = (A + K B)\,x.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set of the rig, the brake and the slip filter.
     """
     rig, tp = rig_from_params(params)
     bp = params.brakes
@@ -431,6 +536,15 @@ def dominant_mode(A: np.ndarray, B: np.ndarray, K: float, period: float) -> tupl
     positive eigenvalue: no oscillation). ρ is a continuous function of K and of the
     inputs (eigenvalue moduli are), so its crossing of 1 moves by last bits when the
     inputs do.
+
+    Parameters
+    ----------
+    A, B : numpy.ndarray
+        The loop's period map, :func:`loop_matrices`.
+    K : float
+        Proportional gain [Pa per unit slip].
+    period : float
+        Control period [s].
     """
     ev = np.linalg.eigvals(A + K * B)
     lam = ev[int(np.argmax(np.abs(ev)))]
@@ -543,7 +657,13 @@ def _toml_value(v: Any) -> str:
 
 def gains_toml(entries: list[tuple[str, dict[str, Any]]]) -> str:
     """The TOML text of the data file: one ``[[tuned]]`` table per ``(label, result)`` of
-    :func:`run_ziegler_nichols`, in the given order (date-free, reproducible)."""
+    :func:`run_ziegler_nichols`, in the given order (date-free, reproducible).
+
+    Parameters
+    ----------
+    entries : list of (str, dict)
+        ``(label, result)`` pairs, as :func:`tune_all` returns them.
+    """
     lines = [
         "# Ziegler-Nichols gains of the tug's slip controller, one [[tuned]] entry per experiment.",
         "# Generated by `aeotts tune --write` (aeotts_mj.control.tune.write_gains_file); do not edit by hand:",
@@ -565,7 +685,15 @@ def gains_toml(entries: list[tuple[str, dict[str, Any]]]) -> str:
 
 def tune_all(sets: list[tuple[str, Params]], reduced: bool = False) -> list[tuple[str, dict[str, Any]]]:
     """``(label, result)`` of the experiment of each ``(label, params)``, one per distinct
-    :func:`inputs_digest` (the first label of a digest names it), in the given order."""
+    :func:`inputs_digest` (the first label of a digest names it), in the given order.
+
+    Parameters
+    ----------
+    sets : list of (str, Params)
+        Labelled parameter sets.
+    reduced : bool
+        Stop each root search at ``ZN_REL_TOL_REDUCED`` (for tests).
+    """
     out: list[tuple[str, dict[str, Any]]] = []
     seen: set[str] = set()
     for label, params in sets:
@@ -579,7 +707,15 @@ def tune_all(sets: list[tuple[str, Params]], reduced: bool = False) -> list[tupl
 def write_gains_file(sets: list[tuple[str, Params]], path: str | Path = GAINS_FILE) -> list[tuple[str, dict[str, Any]]]:
     """Run the full experiment of each ``(label, params)`` (:func:`tune_all`) and write the
     data file ``path`` atomically; return the entries. The first entry is the one
-    :func:`aeotts_mj.control.tune.load_gains` returns by default: put the default preset first."""
+    :func:`aeotts_mj.control.tune.load_gains` returns by default: put the default preset first.
+
+    Parameters
+    ----------
+    sets : list of (str, Params)
+        Labelled parameter sets, the default preset first.
+    path : str or path
+        The data file (default: the one shipped with the package).
+    """
     entries = tune_all(sets)
     write_atomic(Path(path), gains_toml(entries))
     _load_gains_cached.cache_clear()     # a process that loaded the old file sees the new one
@@ -618,7 +754,13 @@ def load_gains(path: str | Path = GAINS_FILE, digest: str | None = None) -> dict
 
 
 def gains_digests(path: str | Path = GAINS_FILE) -> tuple[str, ...]:
-    """The ``inputs_digest`` of every entry of the data file, in file order."""
+    """The ``inputs_digest`` of every entry of the data file, in file order.
+
+    Parameters
+    ----------
+    path : str or path
+        The data file (default: the one shipped with the package).
+    """
     return tuple(_load_gains_cached(str(Path(path).resolve())))
 
 
@@ -633,6 +775,11 @@ def gains_for(params: Params) -> dict[str, Any]:
     ``inputs_digest``: the default preset and every variant of the study), else the
     experiment run now (0.1 s, once per process and experiment): another load split,
     brake, tyre, time step or control rate gets its own gains.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
 
     Raises
     ------
@@ -653,7 +800,13 @@ def gains_provenance(gains: dict[str, Any]) -> dict[str, Any]:
     """Where a controller's PI gains come from, for ``aeotts run --json``: ``source`` (the
     data file, or the parameter set's own experiment run in this process), the gains [Pa,
     Pa/s], the ultimate gain [Pa] and period [s], the wheel load of the experiment [N] and
-    the digest of its inputs."""
+    the digest of its inputs.
+
+    Parameters
+    ----------
+    gains : dict
+        Tuned gains (:func:`load_gains`' or :func:`gains_for`'s form).
+    """
     ex = gains.get("experiment", {})
     on_file = ex.get("inputs_digest") in gains_digests()
     return {"source": "data file" if on_file else "own experiment", "kp_Pa": gains["kp"], "ki_Pa_per_s": gains["ki"],
