@@ -29,9 +29,9 @@ from typing import Iterator
 from aeotts_mj.core.errors import UserError
 
 __all__ = [
-    "MAX_JOBS", "CLAIM_PID_FILE", "ClaimError", "Terminated", "pid_running", "claim_folder",
-    "claim_file", "usable_cpus", "worker_count", "check_jobs", "terminate_raises", "sigint_ignored",
-    "PR_SET_PDEATHSIG", "worker_signals", "is_disk_full",
+    "MAX_JOBS", "CLAIM_PID_FILE", "EXIT_SIGINT", "EXIT_SIGTERM", "ClaimError", "Terminated",
+    "pid_running", "claim_folder", "claim_file", "usable_cpus", "worker_count", "check_jobs",
+    "terminate_raises", "sigint_ignored", "worker_signals", "is_disk_full",
 ]
 
 MAX_JOBS = 1024
@@ -54,7 +54,13 @@ class Terminated(KeyboardInterrupt):
 
 
 def pid_running(pid: int) -> bool:
-    """Whether a process with this PID exists (a zombie counts as gone)."""
+    """Whether a process with this PID exists (a zombie counts as gone).
+
+    Parameters
+    ----------
+    pid : int
+        Process id; 0 or negative is never running.
+    """
     if pid <= 0:
         return False
     try:
@@ -89,6 +95,13 @@ def _refuse(target: Path, claim: Path, pid: int | None, remove: str) -> ClaimErr
 def claim_folder(partial: Path, target: Path) -> Path:
     """Create the folder ``partial`` (a claim on ``target``) and write our PID into it.
 
+    Parameters
+    ----------
+    partial : Path
+        The claim folder, where the run writes until it renames it to ``target``.
+    target : Path
+        The output folder claimed (named in the error message).
+
     Raises
     ------
     ClaimError
@@ -108,6 +121,13 @@ def claim_folder(partial: Path, target: Path) -> Path:
 def claim_file(lock: Path, target: Path) -> Iterator[Path]:
     """Hold the lock file ``lock`` (created with O_EXCL, holding our PID) for the block;
     it is removed at the end, also on an exception or an interrupt.
+
+    Parameters
+    ----------
+    lock : Path
+        The lock file.
+    target : Path
+        The output it guards (named in the error message).
 
     Raises
     ------
@@ -142,6 +162,15 @@ def worker_count(requested: int | None, tasks: int, what: str = "aeotts") -> int
     capped at ``min(tasks, usable_cpus())``; one line on standard error when an explicit
     request is capped (more processes than CPUs only time-slice the same cores).
 
+    Parameters
+    ----------
+    requested : int, optional
+        The ``--jobs`` value; None for one per usable CPU.
+    tasks : int
+        Number of tasks (cases) to run.
+    what : str
+        The command, prefixing the note on standard error.
+
     Raises
     ------
     ValueError
@@ -160,7 +189,13 @@ def worker_count(requested: int | None, tasks: int, what: str = "aeotts") -> int
 
 
 def check_jobs(jobs: object) -> int:
-    """``jobs`` if it is an integer in [1, :data:`MAX_JOBS`], else ValueError naming it."""
+    """``jobs`` if it is an integer in [1, :data:`MAX_JOBS`], else ValueError naming it.
+
+    Parameters
+    ----------
+    jobs : object
+        The ``--jobs`` value to check.
+    """
     if isinstance(jobs, bool) or not isinstance(jobs, int):
         raise ValueError(f"--jobs must be an integer, got {jobs!r}")
     if not 1 <= jobs <= MAX_JOBS:
@@ -226,5 +261,11 @@ def worker_signals() -> None:
 
 
 def is_disk_full(exc: BaseException) -> bool:
-    """Whether ``exc`` is the file system running out of space or quota."""
+    """Whether ``exc`` is the file system running out of space or quota.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception to classify.
+    """
     return isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT)

@@ -58,7 +58,13 @@ def _min_time(fn, number: int, repeat: int = REPEAT) -> float:
 
 
 def bare_step(params: Params) -> float:
-    """Seconds per ``mj_step`` of the model with no callbacks (class A runway)."""
+    """Seconds per ``mj_step`` of the model with no callbacks (class A runway).
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set of the model.
+    """
     if callbacks.current_owner() is not None:
         raise RuntimeError("callbacks are installed: the bare step would not be bare")
     s = Simulation(params, "standard", "none", seed=1)
@@ -69,7 +75,24 @@ def bare_step(params: Params) -> float:
 
 def closed_loop(params: Params, controller: str, repeat: int = LOOP_REPEAT) -> tuple[dict, object, object]:
     """The standard case end to end, run ``repeat`` times; the fastest run is reported
-    (the runs are identical, so they differ only by what else the machine did)."""
+    (the runs are identical, so they differ only by what else the machine did).
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
+    controller : str
+        The controller of the case (``none``, ``avg-pi``, ``avg-fuzzy``, ``opt-fuzzy``).
+    repeat : int
+        Number of identical runs.
+
+    Returns
+    -------
+    tuple of (dict, Simulation, Result)
+        The timings (``wall_time_s``, ``sim_time_s``, ``realtime_factor``,
+        ``per_physics_step_us``, ``stage_per_physics_step_us``) and the fastest run's
+        simulation and result.
+    """
     best = None
     for _ in range(repeat):
         s = Simulation(params, "standard", controller, seed=1)
@@ -90,7 +113,15 @@ def closed_loop(params: Params, controller: str, repeat: int = LOOP_REPEAT) -> t
 
 
 def components(sim, result) -> dict[str, float]:
-    """Per-call costs [µs] of the pieces, on the final state of a real run."""
+    """Per-call costs [µs] of the pieces, on the final state of a real run.
+
+    Parameters
+    ----------
+    sim : Simulation
+        A simulation that has run (its final state is the one timed).
+    result : Result
+        Its result (for the recording's cost).
+    """
     m, d, pl = sim.m, sim.d, sim.plant
     out = {}
     with callbacks.installed("bench", pl.passive, pl.control):
@@ -120,11 +151,25 @@ def components(sim, result) -> dict[str, float]:
 
 
 def analytic_time(params: Params) -> dict:
+    """The analytic model's wall times [s] on the standard case (``crosscheck``'s ``*time*`` keys).
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
+    """
     rep = crosscheck("standard", "none", 1, params)
     return {k: v for k, v in rep.items() if "time" in k}
 
 
 def reproduce_time(params: Params) -> float:
+    """Wall time [s] of the whole study (``aeotts reproduce``) in a temporary folder.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set of the study.
+    """
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         reproduce(params, Path(tmp) / "study", progress=False)
@@ -132,7 +177,17 @@ def reproduce_time(params: Params) -> float:
 
 
 def run(params: Params | None = None, include_reproduce: bool = True, log=None) -> dict:
-    """Every figure of ``aeotts bench`` as one dict."""
+    """Every figure of ``aeotts bench`` as one dict.
+
+    Parameters
+    ----------
+    params : Params, optional
+        The parameter set (default: the ``paper`` preset).
+    include_reproduce : bool
+        Also time the whole study (minutes).
+    log : callable, optional
+        ``log(message)`` for progress; default a line on standard error.
+    """
     params = params or preset()
     log = log or (lambda msg: print(msg, file=sys.stderr))
     out: dict = {"cpu_count": os.cpu_count(), "timestep_s": params.sim.timestep,

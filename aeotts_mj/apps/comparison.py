@@ -33,13 +33,26 @@ def braking_load_transfer(params: Params, decel: float) -> float:
     (the pitching moment of the sprung mass's inertia force about the main-gear contact,
     carried by the nose gear at a lever of the wheelbase; the unsprung masses ride low
     and are left out, as is the towing force's own small moment).
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set (aircraft mass m2, CG height h2, CG to the gears l4, l5).
+    decel : float
+        The aircraft's deceleration a [m/s²].
     """
     a = params.aircraft
     return a.mass * decel * a.cg_height / (a.cg_to_nose_wheel + a.cg_to_main_wheel)
 
 
 def static_summary(params: Params) -> dict[str, float]:
-    """Static loads [N] of the closed-form statics plus the weight and F_TOW of a preset."""
+    """Static loads [N] of the closed-form statics plus the weight and F_TOW of a preset.
+
+    Parameters
+    ----------
+    params : Params
+        The preset's parameter set.
+    """
     s = model.statics(params)
     m_tug, m_ac = longitudinal_masses(params)
     w = m_ac * G
@@ -97,6 +110,19 @@ def compare(paper: Params | None = None, b737: Params | None = None, controllers
     force, braking distance, nlg_limit_ratio, mean deceleration, the nose-gear vertical load
     at onset and its rise while braking, the largest aircraft pitch). A controller that
     fails is reported with its ``error``; the others still run.
+
+    Parameters
+    ----------
+    paper : Params, optional
+        The paper's set (default: the ``paper`` preset).
+    b737 : Params, optional
+        The 737-800's set (default: the ``b737-800`` preset).
+    controllers : sequence of str
+        Controllers to run on each.
+    seed : int
+        Seed of the sensor noise.
+    duration : float, optional
+        Cap on simulated time [s] (default: ``sim.max_duration``).
     """
     paper = preset("paper") if paper is None else paper
     b737 = b737_800() if b737 is None else b737
@@ -124,7 +150,18 @@ def _kn(x: float) -> str:
 
 
 def compare_markdown(cmp: dict[str, Any]) -> str:
-    """The study report's section comparing the two presets (from :func:`compare`)."""
+    """The study report's section comparing the two presets (from :func:`compare`).
+
+    Parameters
+    ----------
+    cmp : dict
+        The output of :func:`compare`.
+
+    Returns
+    -------
+    str
+        Markdown text.
+    """
     sp, sb, r = cmp["paper"]["static"], cmp["b737-800"]["static"], cmp["ratios"]
     L = ["## The paper preset against a physically sourced 737-800", "",
          "The `b737-800` preset keeps the paper's tug, clamp, tyre friction, brakes and control and "

@@ -53,6 +53,13 @@ from aeotts_mj.core.params import CONTROLLERS, G, ParamError, Params, get_condit
 from aeotts_mj.engines.plant import Plant
 from aeotts_mj.core.presets import preset
 
+__all__ = [
+    "SIGNALS", "SLIP_MIN_SPEED", "PRESCRIBED_CASES", "TOLERANCES", "compare_signal", "run_mujoco",
+    "compare_results", "mujoco_slip_split", "crosscheck", "statics_check", "paper_static_loads",
+    "VERTICAL_JOINTS", "frequencies", "PASSIVE_SIGNALS", "dominant_frequency", "passive_runs",
+    "compare_passive", "passive_response",
+]
+
 SIGNALS = {
     "nlg_force": "ft_N",
     "puhs_vertical_force": "fgf_N",
@@ -142,7 +149,13 @@ def _nan_to_none(x):
 
 
 def compare_signal(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
-    """The figures of the module docstring for analytic trace ``a`` and MuJoCo trace ``b``."""
+    """The figures of the module docstring for analytic trace ``a`` and MuJoCo trace ``b``.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        The analytic and the MuJoCo trace on the same sample times [the signal's unit].
+    """
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     d = a - b
@@ -164,7 +177,28 @@ def run_mujoco(params: Params, condition: str, controller: str, seed: int, *, pr
                tug_brake_torque=None, duration: float | None = None, controller_factory=None,
                estimator_factory=None):
     """The MuJoCo run of a cross-check case (``sim.Simulation``), with prescribed tug brake
-    torques substituted for the hydraulic brakes when given."""
+    torques substituted for the hydraulic brakes when given.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
+    condition : str
+        ``standard``, ``wet`` or ``class-c``.
+    controller : str
+        A controller name (ignored, ``none``, with prescribed torques).
+    seed : int
+        Runway and sensor-noise seed.
+    profile : terrain.Profile, optional
+        The runway (default: the condition's).
+    tug_brake_torque : pair or callable, optional
+        Prescribed tug brake torques [N·m] (``analytic._as_torque_fn``).
+    duration : float, optional
+        Largest simulated time [s].
+    controller_factory, estimator_factory : callable, optional
+        As ``sim.Simulation`` takes them; default its controller and, without a controller
+        or with prescribed torques, no estimator (else the UKF).
+    """
     fn = analytic._as_torque_fn(tug_brake_torque)
     name = controller if fn is None else "none"
     if estimator_factory is None:
@@ -184,7 +218,13 @@ def run_mujoco(params: Params, condition: str, controller: str, seed: int, *, pr
 
 
 def compare_results(ra, rm) -> dict[str, Any]:
-    """Per-signal comparison and the braking figures of an analytic and a MuJoCo result."""
+    """Per-signal comparison and the braking figures of an analytic and a MuJoCo result.
+
+    Parameters
+    ----------
+    ra, rm : Result
+        The analytic and the MuJoCo result of the same case (same sample times).
+    """
     ca, cm = ra.columns, rm.columns
     n = min(len(ca["time_s"]), len(cm["time_s"]))
     ta, tm = ca["time_s"][:n], cm["time_s"][:n]
@@ -221,7 +261,17 @@ def mujoco_slip_split(rm, timestep: float, R: float) -> dict[str, float]:
     sensors (and the estimator, and a controller) see ω' with the speed after the step.
     The two differ by ≈ |a|·dt/v. Returns, over the braking window at speeds above
     ``SLIP_MIN_SPEED``, the mean of (recorded slip − post-step slip) per tug wheel and the
-    mean of |a|·dt/v that the splitting predicts."""
+    mean of |a|·dt/v that the splitting predicts.
+
+    Parameters
+    ----------
+    rm : Result
+        The MuJoCo result.
+    timestep : float
+        Physics step dt [s].
+    R : float
+        Tug wheel radius [m].
+    """
     c = rm.columns
     t = c["time_s"]
     v = c["tug_speed_mps"]
@@ -265,7 +315,7 @@ def crosscheck(condition: str = "standard", controller: str = "none", seed: int 
     params : Params, optional
         Default: the paper preset.
     tug_brake_torque : pair or callable, optional
-        Prescribed tug brake torques (``analytic._as_torque_fn``), instead of a controller.
+        Prescribed tug brake torques [N·m] (``analytic._as_torque_fn``), instead of a controller.
     paper_literal : bool
         Compare MuJoCo with the paper-literal analytic variant instead.
     with_literal : bool
@@ -277,6 +327,11 @@ def crosscheck(condition: str = "standard", controller: str = "none", seed: int 
         Largest simulated time [s].
     method : str
         ``solve_ivp`` method of the analytic model.
+    profile : terrain.Profile, optional
+        The runway of both models (default: the condition's, ``terrain.load_runway``).
+    controller_factory, estimator_factory : callable, optional
+        ``(name, params, period_s) -> Controller`` and ``(params, period_s, statics) ->
+        Estimator``, used by both models (default: each model's own).
 
     Returns
     -------
@@ -346,7 +401,13 @@ def statics_check(params: Params | None = None) -> dict[str, Any]:
     """Static loads [N] three ways: the analytic equations' own equilibrium
     (``AnalyticModel.solve_statics``), the MuJoCo model at rest (``plant.Plant`` forces after
     0.2 s at rest on a flat runway, and the largest |qacc| at the home keyframe), and
-    ``model.statics``; with the relative differences [-]."""
+    ``model.statics``; with the relative differences [-].
+
+    Parameters
+    ----------
+    params : Params, optional
+        Default: the paper preset.
+    """
     params = preset("paper") if params is None else params
     am = analytic.AnalyticModel(params)
     sa = am.statics
@@ -383,7 +444,13 @@ def statics_check(params: Params | None = None) -> dict[str, Any]:
 
 
 def paper_static_loads(params: Params) -> dict[str, float]:
-    """The static parts of the paper's printed Eqs. 6-8 [N] (the nose load split by lr/(l1+lr))."""
+    """The static parts of the paper's printed Eqs. 6-8 [N] (the nose load split by lr/(l1+lr)).
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
+    """
     t, a = params.tug, params.aircraft
     W, L = t.cg_to_front_axle + t.cg_to_rear_axle, a.cg_to_nose_wheel + a.cg_to_main_wheel
     base = t.mass * G + a.cg_to_main_wheel / L * a.mass * G
@@ -393,6 +460,7 @@ def paper_static_loads(params: Params) -> dict[str, float]:
 
 # ---------------------------------------------------------------- frequencies
 VERTICAL_JOINTS = ("tug_z", "tug_pitch", "aircraft_z", "aircraft_pitch", "nlg_z", "mlg_z")
+"""The vertical coordinates (z1, θ1, z2, θ2, z3, z4) whose modes are compared."""
 
 
 def frequencies(params: Params | None = None) -> dict[str, Any]:
@@ -404,6 +472,11 @@ def frequencies(params: Params | None = None) -> dict[str, Any]:
     s = log(μ)/dt. Each analytic vertical mode s_a is matched with the MuJoCo eigenvalue
     nearest to it among those whose eigenvector lies mostly (> 50 %) in the vertical
     coordinates; both damped frequencies |Im s|/2π and ω_n = |s|/2π are reported.
+
+    Parameters
+    ----------
+    params : Params, optional
+        Default: the paper preset.
     """
     params = preset("paper") if params is None else params
     am = analytic.AnalyticModel(params)
@@ -465,11 +538,24 @@ def frequencies(params: Params | None = None) -> dict[str, Any]:
 PASSIVE_SIGNALS = ("tug_z_m", "tug_pitch_rad", "aircraft_z_m", "aircraft_pitch_rad", "nlg_strut_m",
                    "mlg_strut_m", "tug_front_normal_load_N", "tug_rear_normal_load_N", "main_normal_load_N",
                    "fgf_N", "ft_N")
+"""The signals (``result.COLUMNS`` names) of the passive-response comparison."""
 
 
 def dominant_frequency(x: np.ndarray, fs: float, fmin: float = 0.2, nperseg: int | None = None) -> float:
     """Frequency [Hz] of the largest peak of the Welch PSD of ``x`` above ``fmin``, refined by
-    a parabola through the peak bin and its neighbours (in log power)."""
+    a parabola through the peak bin and its neighbours (in log power).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The signal (its mean is removed).
+    fs : float
+        Sample rate [Hz].
+    fmin : float
+        Lowest frequency considered [Hz].
+    nperseg : int, optional
+        Welch segment length [samples] (default ``min(len(x), 512)``).
+    """
     from scipy.signal import welch
 
     x = np.asarray(x, dtype=float) - np.mean(x)
@@ -489,7 +575,23 @@ def passive_runs(params: Params | None = None, condition: str = "class-c", seed:
                  mujoco_timestep: float | None = None, models: tuple = ("analytic", "mujoco")) -> dict[str, Any]:
     """Both models rolling unbraked (brake onset moved past the end) over the condition's
     runway for ``duration`` [s]; {model name: result.Result}. ``mujoco_timestep`` runs MuJoCo at
-    another physics step (the control period kept)."""
+    another physics step (the control period kept).
+
+    Parameters
+    ----------
+    params : Params, optional
+        Default: the paper preset.
+    condition : str
+        The condition whose runway is rolled over.
+    seed : int
+        Runway seed.
+    duration : float
+        Simulated time [s].
+    mujoco_timestep : float, optional
+        MuJoCo's physics step [s] (default ``sim.timestep``).
+    models : tuple of str
+        Which models to run, ``"analytic"`` and/or ``"mujoco"``.
+    """
     params = preset("paper") if params is None else params
     p = dataclasses.replace(params, sim=dataclasses.replace(params.sim, brake_onset=duration + 10.0))
     profile = terrain.load_runway(get_condition(condition).runway_class, seed, p.runway)
@@ -510,7 +612,15 @@ def passive_runs(params: Params | None = None, condition: str = "class-c", seed:
 def compare_passive(ra, rm, skip: float = 1.0) -> dict[str, Any]:
     """Per vertical signal (:data:`PASSIVE_SIGNALS`), after ``skip`` [s] of start-up transient:
     the dominant frequency of each (:func:`dominant_frequency`), the RMS of each about its
-    mean and ``nrmse_ac`` = RMS of the difference of the mean-free traces / RMS of MuJoCo's."""
+    mean and ``nrmse_ac`` = RMS of the difference of the mean-free traces / RMS of MuJoCo's.
+
+    Parameters
+    ----------
+    ra, rm : Result
+        The analytic and the MuJoCo run of :func:`passive_runs`.
+    skip : float
+        Start-up time left out [s].
+    """
     n = min(len(ra), len(rm))
     t = rm.columns["time_s"][:n]
     sel = t >= skip
@@ -537,7 +647,23 @@ def passive_response(params: Params | None = None, condition: str = "class-c", s
                      duration: float = 8.0, skip: float = 1.0,
                      mujoco_timestep: float | None = None) -> dict[str, Any]:
     """Both models rolling unbraked over the condition's runway (:func:`passive_runs`),
-    compared by :func:`compare_passive`; JSON-ready."""
+    compared by :func:`compare_passive`; JSON-ready.
+
+    Parameters
+    ----------
+    params : Params, optional
+        Default: the paper preset.
+    condition : str
+        The condition whose runway is rolled over.
+    seed : int
+        Runway seed.
+    duration : float
+        Simulated time [s].
+    skip : float
+        Start-up time left out of the comparison [s].
+    mujoco_timestep : float, optional
+        MuJoCo's physics step [s] (default ``sim.timestep``).
+    """
     runs = passive_runs(params, condition, seed, duration, mujoco_timestep)
     out = compare_passive(runs["analytic"], runs["mujoco"], skip)
     out.update(condition=condition, seed=seed, duration_s=duration,

@@ -14,12 +14,14 @@ METHOD_STYLE = {"avg-pi": ("average distribution, PI", "tab:blue"),
                 "avg-fuzzy": ("average distribution, fuzzy PID", "tab:orange"),
                 "opt-fuzzy": ("optimized distribution, fuzzy PID", "tab:green"),
                 "none": ("tug not braking", "0.6")}
+"""Legend label and line colour of each of the paper's methods (and ``none``)."""
 USER_COLORS = ("tab:purple", "tab:red", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 """Line colours of the user controllers in Figures 9 and 10 (``aeotts reproduce --controller``),
 in the order of their names: none of the paper's methods' colours."""
 USER_STYLE = "--"
 """Line style of the user controllers (dashed, to tell them from the paper's three)."""
 DPI = 130
+"""Resolution of the PNG files [dots per inch]."""
 
 
 def _pyplot():
@@ -45,7 +47,19 @@ def _save(fig, path: Path) -> None:
 
 
 def fig8(results, path: Path, condition: str = "standard", method: str = "opt-fuzzy") -> None:
-    """Figure 8: tug wheel slips, NLG force, speed and distance, estimated vs true."""
+    """Figure 8: tug wheel slips, NLG force, speed and distance, estimated vs true.
+
+    Parameters
+    ----------
+    results : dict
+        The study's cases by ``(condition, controller)`` (:class:`~aeotts_mj.apps.study.CaseResult`).
+    path : Path
+        The PNG file, written atomically.
+    condition : str
+        The condition of the case drawn.
+    method : str
+        The controller of the case drawn (a key of :data:`METHOD_STYLE`).
+    """
     r = results[(condition, method)]
     c, t = r.columns, _t(r)
     fig, ax = _pyplot().subplots(2, 2, figsize=(11, 7))
@@ -111,11 +125,29 @@ def _per_condition(results, path: Path, column: str, ylabel: str, title: str, re
 
 def fig9(results, path: Path) -> None:
     """Figure 9: NLG towing force of the three methods (and of any other controller in
-    ``results``, a user's, dashed), one panel per condition."""
+    ``results``, a user's, dashed), one panel per condition.
+
+    Parameters
+    ----------
+    results : dict
+        The study's cases by ``(condition, controller)``; every condition's three methods
+        must be there (else :class:`KeyError`).
+    path : Path
+        The PNG file, written atomically.
+    """
     _per_condition(results, path, "ft_N", "Ft [1e4 N]", "Towing force on the NLG", False, 1e4)
 
 
 def fig10(results, path: Path) -> None:
     """Figure 10: braking distance of the three methods (and of any other controller in
-    ``results``, a user's, dashed), one panel per condition."""
+    ``results``, a user's, dashed), one panel per condition.
+
+    Parameters
+    ----------
+    results : dict
+        The study's cases by ``(condition, controller)``; every condition's three methods
+        must be there (else :class:`KeyError`).
+    path : Path
+        The PNG file, written atomically.
+    """
     _per_condition(results, path, "aircraft_x_m", "distance [m]", "Aircraft braking distance", True, 1.0)

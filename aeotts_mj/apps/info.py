@@ -29,6 +29,7 @@ __all__ = [
 ]
 
 VERTICAL_JOINTS = ("tug_z", "tug_pitch", "aircraft_z", "aircraft_pitch", "nlg_z", "mlg_z")
+"""The six vertical coordinates (z1, θ1, z2, θ2, z3, z4) of the modal analysis."""
 FD_STEP = 1e-6
 """Finite-difference step of the linearisation [m or rad]: small against the 0.36 mm
 baseplate pre-compression, large against round-off of forces of order 1e5 N."""
@@ -43,7 +44,18 @@ def _rest_data(am: model_mod.AeottsModel) -> mujoco.MjData:
 
 
 def simulated_static_loads(am: model_mod.AeottsModel) -> dict[str, float]:
-    """Loads [N] the compiled model carries after ``SETTLE_TIME`` at rest."""
+    """Loads [N] the compiled model carries after ``SETTLE_TIME`` at rest.
+
+    Parameters
+    ----------
+    am : AeottsModel
+        The compiled model (its home keyframe is the start).
+
+    Returns
+    -------
+    dict of str to float
+        ``tug_front``, ``tug_rear``, ``puhs`` and ``main_gear`` loads [N].
+    """
     d = _rest_data(am)
     pl = Plant(am)
     with callbacks.installed("info.static_loads", pl.passive, pl.control):
@@ -55,7 +67,19 @@ def simulated_static_loads(am: model_mod.AeottsModel) -> dict[str, float]:
 
 
 def vertical_modes(am: model_mod.AeottsModel) -> tuple[np.ndarray, np.ndarray]:
-    """Undamped vertical natural frequencies [Hz] (ascending) and mode shapes (columns)."""
+    """Undamped vertical natural frequencies [Hz] (ascending) and mode shapes (columns).
+
+    Parameters
+    ----------
+    am : AeottsModel
+        The compiled model, linearised about its home keyframe.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The frequencies [Hz] and the mode shapes, one column per frequency, rows in the
+        order of :data:`VERTICAL_JOINTS` [m or rad].
+    """
     m = am.mj
     d = _rest_data(am)
     pl = Plant(am)
@@ -89,8 +113,16 @@ def vertical_modes(am: model_mod.AeottsModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 def summary(params: Params, preset: str = "paper") -> dict:
-    """The JSON object of ``aeotts info`` for ``params`` (``preset``: the name of the preset
-    they were built from, reported as given)."""
+    """The JSON object of ``aeotts info`` for ``params``.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set; the model is compiled on a flat runway.
+    preset : str
+        The name of the preset they were built from, reported as given (``b737-800`` also
+        reports its sources).
+    """
     am = model_mod.build(params, terrain.flat_profile(params.runway))
     m = am.mj
     st = am.statics

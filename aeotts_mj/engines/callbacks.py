@@ -18,10 +18,11 @@ import mujoco
 from aeotts_mj.core.errors import SimulationError
 
 __all__ = [
-    "CallbackConflict", "installed", "current_owner",
+    "Callback", "CallbackConflict", "installed", "current_owner",
 ]
 
 Callback = Callable[[mujoco.MjModel, mujoco.MjData], None]
+"""The signature of a MuJoCo callback: ``callback(model, data)``, returning nothing."""
 
 _lock = threading.Lock()
 _owner: object | None = None
