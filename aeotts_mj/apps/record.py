@@ -64,7 +64,7 @@ rr_chunk = LazyModule("rerun.chunk")
 
 __all__ = [
     "ALPHA", "ARROW_SIDE_OFFSET_M", "ENTITY_PATHS", "FORCE_SCALE_M_PER_N", "GEOMETRY", "LAYOUT", "SERIES",
-    "TIMELINE", "VIEW_NO_DISPLAY", "RecordingError",
+    "TIMELINE", "VIEW_BIND", "VIEW_NO_DISPLAY", "RecordingError",
     "blueprint", "check_rrd", "display_available", "entity_paths", "read_scalar_series",
     "recorded_entity_paths", "recording_cost", "recording_id", "view", "write_recording",
 ]
@@ -264,7 +264,17 @@ def _time_column(t_s: np.ndarray) -> rr.TimeColumn:
 
 def recording_id(condition: str, controller: str, seed: int) -> str:
     """A recording id that depends only on (condition, controller, seed): a UUID-5, so
-    that two recordings of the same case are recognised as the same recording."""
+    that two recordings of the same case are recognised as the same recording.
+
+    Parameters
+    ----------
+    condition : str
+        The run's condition.
+    controller : str
+        The run's controller label.
+    seed : int
+        The run's seed.
+    """
     return str(uuid.uuid5(uuid.NAMESPACE_URL, f"aeotts-mj/{condition}/{controller}/{int(seed)}"))
 
 
@@ -283,7 +293,13 @@ def _written_series(result) -> list[tuple[str, str, str, str]]:
 
 def entity_paths(result) -> tuple[str, ...]:
     """The entity paths :func:`write_recording` writes for ``result``: :data:`ENTITY_PATHS`
-    without the series whose column is absent or all NaN."""
+    without the series whose column is absent or all NaN.
+
+    Parameters
+    ----------
+    result : Result
+        The run.
+    """
     skipped = {s[0] for s in SERIES} - {s[0] for s in _written_series(result)}
     return tuple(p for p in ENTITY_PATHS if p not in skipped)
 
@@ -295,6 +311,11 @@ def blueprint(x_range_m: tuple[float, float] | None = None) -> rrb.Blueprint:
     The first tab puts the 3D view beside the Figure 8 grid. The 3D camera is fixed
     (a side view from −y): given the x range [m] the train covers over the run, it
     frames all of it; without it, the train at rest.
+
+    Parameters
+    ----------
+    x_range_m : tuple of (float, float), optional
+        The x range the train covers over the run [m].
     """
     lo, hi = x_range_m if x_range_m is not None else (-40.0, 2.0)
     xc, span = 0.5 * (lo + hi), max(hi - lo, 10.0)
@@ -637,6 +658,8 @@ def write_recording(result, am, path, *, app_id: str = "aeotts-mj", pose_stride:
         file and digest, runway, command line, sensing model), stored as the recording
         property ``provenance`` (``/__properties/provenance``).
 
+    Notes
+    -----
     The file is written atomically: the stream goes to a temporary file in the same
     directory, which is flushed, closed (the footer is written on close, not on flush)
     and renamed over ``path`` with ``os.replace``. On any error the temporary file is
@@ -689,7 +712,13 @@ def write_recording(result, am, path, *, app_id: str = "aeotts-mj", pose_stride:
 # ----------------------------------------------------------------- reading back
 def check_rrd(path) -> Path:
     """``path`` as a Path if it is an existing ``*.rrd`` file that starts like one, else
-    :class:`RecordingError` with a one-line message."""
+    :class:`RecordingError` with a one-line message.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to check.
+    """
     p = Path(path)
     if not p.exists():
         raise RecordingError(f"{p}: no such file")
@@ -717,13 +746,28 @@ def _reader(path) -> "rr_chunk.RrdReader":
 
 
 def recorded_entity_paths(path) -> set[str]:
-    """The entity paths of the recording store of ``path`` (not the blueprint's)."""
+    """The entity paths of the recording store of ``path`` (not the blueprint's).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.rrd`` recording.
+    """
     return {ch.entity_path for ch in _reader(path).stream()}
 
 
 def read_scalar_series(path, entity: str, timeline: str = TIMELINE) -> tuple[np.ndarray, np.ndarray]:
     """The scalar series logged at ``entity`` in the recording ``path``, read back with
     rerun's own reader (``rerun.chunk.RrdReader``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.rrd`` recording.
+    entity : str
+        Entity path of the series (one of :data:`ENTITY_PATHS`).
+    timeline : str
+        The timeline the times are read on.
 
     Returns
     -------
@@ -755,7 +799,13 @@ def read_scalar_series(path, entity: str, timeline: str = TIMELINE) -> tuple[np.
 # ----------------------------------------------------------------- viewer
 def display_available(env: dict | None = None) -> bool:
     """Whether a GUI can open here: on Linux (and other X11/Wayland systems) only with
-    ``DISPLAY`` or ``WAYLAND_DISPLAY`` set; macOS and Windows always have one."""
+    ``DISPLAY`` or ``WAYLAND_DISPLAY`` set; macOS and Windows always have one.
+
+    Parameters
+    ----------
+    env : dict, optional
+        The environment to look in (default ``os.environ``).
+    """
     env = os.environ if env is None else env
     if sys.platform == "darwin" or sys.platform.startswith("win"):
         return True
@@ -800,6 +850,15 @@ def view(path, *, env: dict | None = None, bind: str = VIEW_BIND) -> int:
     :data:`VIEW_BIND`, the loopback interface). The viewer's own output is kept; if it
     fails (its ``Error:`` line, or a non-zero exit, e.g. ``DISPLAY=:99`` with no X server)
     one line says why and :data:`VIEW_NO_DISPLAY` is returned.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.rrd`` recording.
+    env : dict, optional
+        The environment the viewer runs in (default ``os.environ``).
+    bind : str
+        Address the viewer's gRPC server listens on.
     """
     p = check_rrd(path)
     bind = _check_bind(bind)
@@ -831,8 +890,23 @@ def recording_cost(result, am, *, repeats: int = 3, **options) -> dict[str, Any]
     :func:`write_recording` calls to a temporary directory, against the run's own wall
     time (``result.wall_time_s``).
 
-    Returns ``write_s`` (best), ``write_s_all``, ``run_wall_s``, ``ratio`` (write_s /
-    run_wall_s), ``file_bytes``, ``samples``, ``us_per_sample``, ``sim_time_s``.
+    Parameters
+    ----------
+    result : Result
+        The run.
+    am : AeottsModel
+        The compiled model the run used.
+    repeats : int
+        Number of timed writes.
+    **options
+        Keyword arguments of :func:`write_recording`.
+
+    Returns
+    -------
+    dict
+        ``write_s`` (best) [s], ``write_s_all`` [s], ``run_wall_s`` [s], ``ratio``
+        (write_s / run_wall_s), ``file_bytes``, ``samples``, ``us_per_sample`` [µs],
+        ``sim_time_s`` [s].
     """
     if not (isinstance(repeats, int) and repeats >= 1):
         raise RecordingError(f"repeats must be a positive integer, got {repeats!r}")

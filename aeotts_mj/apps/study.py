@@ -61,7 +61,7 @@ from aeotts_mj.loop.simulation import Simulation, SimulationFailed
 __all__ = [
     "METHODS", "CASES", "PAPER_PEAK_1E4N", "PAPER_RMS_1E4N", "PAPER_DISTANCE_M",
     "PAPER_EST_ERROR_PCT", "ESTIMATOR_MEASURES", "ESTIMATOR_CLAIMS", "PEAK_REDUCTION_TARGET",
-    "DISTANCE_TOLERANCE", "DEFAULT_OUT", "WORKER_STOP_S", "CONSUMER_ACCEL_NOISE_DENSITY",
+    "DISTANCE_TOLERANCE", "DEFAULT_OUT", "CONSUMER_ACCEL_NOISE_DENSITY",
     "DAMPED_TYRES_ZETA", "DAMPED_TYRES", "Variant", "VARIANTS", "HEADLINE", "SPREAD_SEEDS",
     "SPREAD_VARIANTS", "REQUIREMENT_CONDITION", "REQUIREMENT_VARIANTS", "REQUIREMENT_NOISE_SCALES",
     "REQUIREMENT_RATE_FACTORS", "ROUGH_UNDER", "attribution_variants", "BRAKE_LAGS",
@@ -69,7 +69,7 @@ __all__ = [
     "absolute_spec", "user_controllers", "user_tasks", "CaseResult", "free_folder", "reproduce",
     "summarise", "RANKING_METRICS", "ranking", "user_seed_spread", "seed_spread",
     "class_c_attribution", "brake_lag_requirement", "estimator_requirement", "write_outputs",
-    "report_markdown", "EXPLANATIONS",
+    "report_markdown",
 ]
 
 METHODS = ("avg-pi", "avg-fuzzy", "opt-fuzzy")
@@ -79,9 +79,12 @@ CASES = tuple((c, k) for c in CONDITIONS for k in ("none",) + METHODS)
 
 # Paper, Table 3 (NLG towing force, 1e4 N) and Table 4 (braking distance, m).
 PAPER_PEAK_1E4N = {"standard": (2.56, 1.59, 0.99), "wet": (2.18, 2.29, 0.71), "class-c": (3.25, 3.37, 1.57)}
+"""Paper, Table 3: peak NLG towing force [1e4 N] per condition, in the order of :data:`METHODS`."""
 PAPER_RMS_1E4N = {"standard": (0.89, 0.66, 0.46), "wet": (1.17, 0.83, 0.34), "class-c": (1.30, 1.24, 0.59)}
+"""Paper, Table 3: RMS NLG towing force [1e4 N] per condition, in the order of :data:`METHODS`."""
 PAPER_DISTANCE_M = {"standard": (16.26, 16.09, 16.03), "wet": (19.83, 19.41, 19.27),
                     "class-c": (17.66, 15.93, 15.91)}
+"""Paper, Table 4: braking distance [m] per condition, in the order of :data:`METHODS`."""
 PAPER_EST_ERROR_PCT = 2.7
 """The estimator target [%]: the paper's worst error at the force extrema (§4.1: 1.6, 1.2,
 2.7 %), for both measures of :data:`ESTIMATOR_CLAIMS`, in every condition (the command
@@ -100,6 +103,7 @@ PEAK_REDUCTION_TARGET = 0.5
 DISTANCE_TOLERANCE = 0.10
 """Issue 7: braking distances within 10 % of Table 4."""
 DEFAULT_OUT = Path("aeotts-out/reproduce")
+"""Default output folder of ``aeotts reproduce`` (``-2``, ``-3``, ... if it exists)."""
 WORKER_STOP_S = 2.0
 """Wait for a worker process to end after SIGTERM (then SIGKILL) when a study is
 interrupted [s]: a worker dies at once on SIGTERM (its default action), the wait only
@@ -126,7 +130,18 @@ them). The variant asks how much of the class-C result is Table 1's light tyre d
 class Variant:
     """One configuration of the study: parameter overrides of the base parameter set, each
     variant stating its load split and whether the Ft feedback is on
-    (``control.ft_correction``), so that it means the same on any base preset."""
+    (``control.ft_correction``), so that it means the same on any base preset.
+
+    Parameters
+    ----------
+    name : str
+        The variant's name (its cases' folder and column in the report).
+    overrides : dict
+        ``{group: {field: value}}`` applied to the base parameter set; its ``control``
+        table sets ``ft_correction``.
+    label : str
+        A sentence saying what the variant is, for the report.
+    """
 
     name: str
     overrides: dict
@@ -231,7 +246,13 @@ takes of the brake."""
 
 def brake_lag_variants(params: Params) -> list[tuple[Variant, float]]:
     """``(variant, lag [s])`` of the brake-lag requirement: each of :data:`BRAKE_LAGS` other
-    than the lag of ``params`` (whose cases are the seed spread's)."""
+    than the lag of ``params`` (whose cases are the seed spread's).
+
+    Parameters
+    ----------
+    params : Params
+        The study's base parameter set.
+    """
     head = {v.name: v for v in VARIANTS}[HEADLINE]
     out = []
     for lag in BRAKE_LAGS:
@@ -248,7 +269,14 @@ def requirement_variants(params: Params) -> list[tuple[Variant, str, float, floa
     opt-fuzzy, every seed of :data:`SPREAD_SEEDS`): ``(variant, base variant name, rate [Hz], noise scale)``, each
     variant one of :data:`REQUIREMENT_VARIANTS` with the sensor noise scaled by one of
     :data:`REQUIREMENT_NOISE_SCALES` and the rates multiplied by one of
-    :data:`REQUIREMENT_RATE_FACTORS`. Everything else is the base variant's."""
+    :data:`REQUIREMENT_RATE_FACTORS`. Everything else is the base variant's.
+
+    Parameters
+    ----------
+    params : Params
+        The study's base parameter set (its estimator rate, sensor noise and control
+        substeps are what the grid scales).
+    """
     by_name = {v.name: v for v in VARIANTS}
     sens, n = params.sensors, params.sim.control_substeps
     out = []
@@ -274,7 +302,13 @@ def tuning_sets(params: Params) -> list[tuple[str, Params]]:
     class-C attribution, the brake-lag requirement and the estimator-requirement grid.
     ``aeotts tune --write`` ships their gains as data, so that the study never tunes per
     machine (``tests/test_tune.py`` checks that each has an entry). The 737-800
-    comparison's preset comes last."""
+    comparison's preset comes last.
+
+    Parameters
+    ----------
+    params : Params
+        The study's base parameter set.
+    """
     out = [("base parameter set", params)]
     variants = ([v for v in VARIANTS] + [v for v, _ in attribution_variants()]
                 + [v for v, _ in brake_lag_variants(params)] + [v for v, *_ in requirement_variants(params)])
@@ -380,7 +414,21 @@ def user_tasks(params: Params, users: Sequence[UserController], seed: int, folde
                record: bool) -> list[tuple]:
     """The study's cases of the user controllers (:func:`_run_case`'s arguments): each in
     the headline variant, every condition at ``seed`` (the tables, with ``folder``), and at
-    every other seed of :data:`SPREAD_SEEDS` (the seed spread, metrics only)."""
+    every other seed of :data:`SPREAD_SEEDS` (the seed spread, metrics only).
+
+    Parameters
+    ----------
+    params : Params
+        The study's base parameter set.
+    users : sequence of UserController
+        The user controllers (:func:`user_controllers`).
+    seed : int
+        The tables' seed.
+    folder : str, optional
+        The partial output folder the tables' cases write their CSVs to.
+    record : bool
+        Whether the tables' cases write Rerun recordings.
+    """
     head = {v.name: v for v in VARIANTS}[HEADLINE]
     out = [(params, head, c, u.label, seed, folder, record, u.spec) for u in users for c in CONDITIONS]
     out += [(params, head, c, u.label, sd, None, False, u.spec) for u in users for c in CONDITIONS
@@ -397,6 +445,25 @@ def _failed_metrics(condition: str, controller: str, seed: int, failure: str) ->
 
 @dataclass
 class CaseResult:
+    """One case of the study, as a worker returns it.
+
+    Parameters
+    ----------
+    variant : str
+        The variant's name.
+    condition : str
+        The condition.
+    controller : str
+        The controller's name or a user controller's label.
+    metrics : dict
+        The run's metrics (``Result.metrics``) plus ``variant`` and ``onset_s`` [s].
+    columns : dict of str to numpy.ndarray
+        The columns the figures need (empty for a seed-spread case or a case that could
+        not start).
+    outputs : list of str
+        Files written, relative to the output folder (CSV, recording).
+    """
+
     variant: str
     condition: str
     controller: str
@@ -442,7 +509,13 @@ def _run_case(args) -> CaseResult:
 
 def free_folder(out: Path) -> Path:
     """``out`` if neither it nor its claim ``<out>.partial`` exists, else the first such of
-    ``out-2``, ``out-3``, ... (never overwrite, never collide with a running study)."""
+    ``out-2``, ``out-3``, ... (never overwrite, never collide with a running study).
+
+    Parameters
+    ----------
+    out : Path
+        The output folder asked for.
+    """
     for i in range(1, 10000):
         cand = out if i == 1 else out.with_name(f"{out.name}-{i}")
         if not cand.exists() and not cand.with_name(f"{cand.name}.partial").exists():
@@ -463,6 +536,23 @@ def reproduce(params: Params, out: Path, jobs: int = 0, seed: int = 1, record: b
     beside the paper's methods. A case whose controller fails (its ``step`` raises or
     returns an invalid command) is kept with its partial metrics and listed in the
     summary's ``failed_cases``; the study still completes.
+
+    Parameters
+    ----------
+    params : Params
+        The study's base parameter set (every variant's overrides apply to it).
+    out : Path
+        The output folder; written as ``<out>.partial`` and renamed when complete.
+    jobs : int
+        Worker processes (0: one per usable CPU).
+    seed : int
+        The seed of the tables' cases.
+    record : bool
+        Write the headline variant's Rerun recordings.
+    progress : bool
+        Progress lines on standard error.
+    controllers : sequence of str
+        User controller specs (``path/to/file.py:ClassName`` or ``package.module:ClassName``).
 
     Raises
     ------
@@ -674,7 +764,19 @@ def _failed(m: dict) -> bool:
 def summarise(results: dict, wall: float, jobs: int, users: Sequence[str] = ()) -> dict[str, Any]:
     """Tables, claims and targets from the case results, per variant; the rows of the user
     controllers ``users`` (labels, headline variant) are added to the headline's Tables 3
-    and 4 (``user_controller`` true, ``failed`` and ``failure`` for a failed case)."""
+    and 4 (``user_controller`` true, ``failed`` and ``failure`` for a failed case).
+
+    Parameters
+    ----------
+    results : dict
+        The tables' cases by ``(variant, condition, controller)`` (:class:`CaseResult`).
+    wall : float
+        Wall time of the study [s].
+    jobs : int
+        Worker processes used.
+    users : sequence of str
+        Labels of the user controllers.
+    """
     cases = [r.metrics | {"outputs": r.outputs} for r in results.values()]
     variants = {}
     for v in VARIANTS:
@@ -729,6 +831,17 @@ def ranking(results: dict, spread: dict[tuple[str, str, str, int], dict], users:
     A failed case (partial) is unranked at the table's seed; over the seeds a controller
     with a failed seed is unranked and its medians are over its complete seeds.
 
+    Parameters
+    ----------
+    results : dict
+        The tables' cases by ``(variant, condition, controller)``.
+    spread : dict
+        The seed spread's case metrics by ``(variant, condition, controller, seed)``.
+    users : sequence of str
+        Labels of the user controllers.
+    seed : int
+        The tables' seed.
+
     Returns
     -------
     dict
@@ -769,7 +882,15 @@ def user_seed_spread(spread: dict[tuple[str, str, str, int], dict], users: Seque
     """Per user controller and condition over :data:`SPREAD_SEEDS` (headline variant): its
     peak NLG force [N] per seed and their median, its peak reduction [%] against the worse
     of avg-pi and avg-fuzzy (opt-fuzzy's measure in the seed spread), whether it has the
-    lowest peak of the paper's three and itself, the estimator's error and the failed seeds."""
+    lowest peak of the paper's three and itself, the estimator's error and the failed seeds.
+
+    Parameters
+    ----------
+    spread : dict
+        The seed spread's case metrics by ``(variant, condition, controller, seed)``.
+    users : sequence of str
+        Labels of the user controllers.
+    """
     out: dict[str, Any] = {}
     for label in users:
         out[label] = {}
@@ -796,7 +917,13 @@ def user_seed_spread(spread: dict[tuple[str, str, str, int], dict], users: Seque
 def seed_spread(spread: dict[tuple[str, str, str, int], dict]) -> dict[str, Any]:
     """Per spread variant and condition, over :data:`SPREAD_SEEDS`: opt-fuzzy's peak
     reduction against the worse other method, whether opt-fuzzy has the lowest peak and
-    RMS, and the estimator's two measures (:data:`ESTIMATOR_MEASURES`)."""
+    RMS, and the estimator's two measures (:data:`ESTIMATOR_MEASURES`).
+
+    Parameters
+    ----------
+    spread : dict
+        The seed spread's case metrics by ``(variant, condition, controller, seed)``.
+    """
     out: dict[str, Any] = {}
     for vn in SPREAD_VARIANTS:
         out[vn] = {}
@@ -828,7 +955,15 @@ def class_c_attribution(attribution: dict[tuple[str, str, int], dict],
     vehicles (the seed spread's cases) and under one only (``attribution[(rough_under,
     controller, seed)]``, :data:`ROUGH_UNDER`): per seed opt-fuzzy's peak, the worse other
     method's peak, the reduction between them and opt-fuzzy's rear-wheel airborne share;
-    and, for reference, opt-fuzzy's peak in the standard condition (class A under both)."""
+    and, for reference, opt-fuzzy's peak in the standard condition (class A under both).
+
+    Parameters
+    ----------
+    attribution : dict
+        The attribution's case metrics by ``(rough_under, controller, seed)``.
+    spread : dict
+        The seed spread's case metrics by ``(variant, condition, controller, seed)``.
+    """
     rows = []
     for who in ("both",) + ROUGH_UNDER:
         opt, worse, red, air = [], [], [], []
@@ -856,7 +991,17 @@ def brake_lag_requirement(braking: dict[tuple[float, str, str, int], dict],
     over :data:`SPREAD_SEEDS` (headline variant): at the chosen lag of ``params`` from the
     seed spread, at each of :data:`BRAKE_LAGS` from ``braking[(lag, condition, controller,
     seed)]``; and the largest lag at which every condition's median meets the target (None
-    if none does)."""
+    if none does).
+
+    Parameters
+    ----------
+    braking : dict
+        The brake-lag cases' metrics by ``(lag [s], condition, controller, seed)``.
+    spread : dict
+        The seed spread's case metrics by ``(variant, condition, controller, seed)``.
+    params : Params
+        The study's base parameter set (its ``brakes.tug_time_constant`` [s] is the chosen lag).
+    """
     chosen = float(params.brakes.tug_time_constant)
     rows, meets = [], []
     for lag in [chosen] + [lag for _, lag in brake_lag_variants(params)]:
@@ -933,7 +1078,15 @@ def estimator_requirement(requirement: dict[tuple[str, float, float, int], dict]
     at the extrema; the worst of both measures and seeds (``max_pct``); per variant and
     rate the largest noise scale at which every seed meets :data:`PAPER_EST_ERROR_PCT` by
     both measures (None if none does); and the noise levels of ``params`` that the scales
-    multiply."""
+    multiply.
+
+    Parameters
+    ----------
+    requirement : dict
+        The grid's case metrics by ``(variant, rate [Hz], noise scale, seed)``.
+    params : Params
+        The study's base parameter set.
+    """
     cells = sorted({k[:3] for k in requirement}, key=lambda k: (REQUIREMENT_VARIANTS.index(k[0]), k[1], -k[2]))
     rows, meets = [], {}
     for vn, rate, s in cells:
@@ -1085,6 +1238,18 @@ def _spread_markdown(sp: dict[str, Any]) -> list[str]:
 
 # ------------------------------------------------------------------- outputs
 def write_outputs(folder: Path, results: dict, summary: dict) -> None:
+    """Write the study's ``results.json``, ``results.csv`` (one row per case), Figures 8-10
+    (headline variant) and ``report.md`` into ``folder``.
+
+    Parameters
+    ----------
+    folder : Path
+        The (partial) output folder.
+    results : dict
+        The tables' cases by ``(variant, condition, controller)`` (:class:`CaseResult`).
+    summary : dict
+        The study's summary (:func:`summarise` and the rest), with its ``cases``.
+    """
     (folder / "results.json").write_text(json.dumps(jsonable(summary), indent=2, allow_nan=False) + "\n")
     keys: list[str] = []
     for c in summary["cases"]:
@@ -1105,6 +1270,14 @@ def write_outputs(folder: Path, results: dict, summary: dict) -> None:
 
 
 def report_markdown(summary: dict) -> str:
+    """The study's ``report.md``: Tables 3 and 4 against the paper, the claims per variant,
+    the seed spread, the requirements and the explanations.
+
+    Parameters
+    ----------
+    summary : dict
+        The study's summary, as ``results.json`` holds it.
+    """
     t3, t4 = summary["tables"]["table3"], summary["tables"]["table4"]
     V = summary["variants"]
     L = ["# aeotts-mj: reproduction of Qi et al. 2025 (Symmetry 17, 2131)", "",
