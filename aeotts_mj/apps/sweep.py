@@ -178,13 +178,12 @@ from aeotts_mj.apps.study import absolute_spec
 from aeotts_mj.control.tune import gains_for
 
 __all__ = [
-    "WORKER_LOG_LEVEL", "DASHBOARD_ADDRESS", "SWEEP_FORMAT", "VIRTUAL", "ALIASES", "RUNWAY_CLASSES",
-    "DISTRIBUTIONS", "STUDY_KEYS", "TABLES", "MAX_CASES", "TRUNCATION_TRIES", "SCHEDULER_TIMEOUT_S",
-    "CONNECT_GRACE_S", "LOCK_FILE", "SUMMARY_METRICS", "PERCENTILES", "LIST_COLUMNS", "ID_COLUMNS",
-    "NONDETERMINISTIC", "SweepError", "Distribution", "Spec", "load_spec", "Case", "derived_seed",
-    "draw", "case_id", "expand", "design_gains", "run_case", "write_table", "summarise",
-    "WET_ONLY_NOTE", "F_TOW_BAND_MIN", "COLORS", "MARKERS", "plot", "examples", "example_path",
-    "example_lines", "summary_text", "run_sweep",
+    "SWEEP_FORMAT", "VIRTUAL", "ALIASES", "RUNWAY_CLASSES", "DISTRIBUTIONS", "STUDY_KEYS", "TABLES",
+    "MAX_CASES", "SCHEDULER_TIMEOUT_S", "LOCK_FILE", "SUMMARY_METRICS", "PERCENTILES",
+    "LIST_COLUMNS", "ID_COLUMNS", "NONDETERMINISTIC", "SweepError", "Distribution", "Spec",
+    "load_spec", "Case", "derived_seed", "draw", "case_id", "expand", "design_gains", "run_case",
+    "write_table", "summarise", "plot", "examples", "example_path", "example_lines",
+    "summary_text", "run_sweep",
 ]
 
 WORKER_LOG_LEVEL = logging.CRITICAL
@@ -204,13 +203,19 @@ SWEEP_FORMAT = 1
 VIRTUAL = ("seed", "runway.seed", "runway.class", "initial_speed")
 """Sweepable names that are not parameter fields (module doc)."""
 ALIASES = {"initial_speed": "sim.initial_speed"}
+"""Short spec names and the parameter field each stands for."""
 RUNWAY_CLASSES = tuple("ABCDEFGH")
+"""Roughness classes a ``runway.class`` may take."""
 DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma"),
                  "integers": ("low", "high"), "choice": ("values",)}
+"""The distributions of a [random] parameter and the keys each needs."""
 STUDY_KEYS = {"name", "mode", "seed", "preset", "params", "conditions", "controllers", "samples",
               "operator_limit_N"}
+"""The keys a [study] table may have."""
 TABLES = {"study", "fixed", "grid", "random"}
+"""The tables a spec may have."""
 MAX_CASES = 1_000_000
+"""Largest number of cases a study may expand to (a larger one is refused as a typo)."""
 TRUNCATION_TRIES = 10_000
 """Redraws of a truncated normal before the case is recorded as an error."""
 SCHEDULER_TIMEOUT_S = 10
@@ -224,11 +229,14 @@ LOCK_FILE = ".lock"
 """The claim of a running sweep on its output folder (``out/.lock``, our PID inside,
 created with O_EXCL and removed at the end, also on Ctrl-C or SIGTERM)."""
 SUMMARY_METRICS = ("peak_nlg_force_N", "rms_nlg_force_N", "nlg_limit_ratio", "braking_distance_m")
+"""The metrics the summary gives statistics of, per controller and condition."""
 PERCENTILES = (5, 25, 50, 75, 95)
+"""Percentiles [%] of each summary metric."""
 LIST_COLUMNS = ("nlg_spectrum_range_N", "nlg_spectrum_mean_N", "nlg_spectrum_count")
 """Per-case rainflow spectrum, kept in the Parquet table only (not in the CSV)."""
 ID_COLUMNS = ("case_id", "case_index", "point", "sample", "condition", "controller", "seed",
               "runway_class", "runway_seed")
+"""The leading columns of every row: what identifies the case."""
 NONDETERMINISTIC = ("wall_time_s", "realtime_factor", "worker", "case_wall_s")
 """Row columns that depend on where and when a case ran (everything else is reproducible)."""
 
@@ -240,13 +248,36 @@ class SweepError(UserError, ValueError):
 # ------------------------------------------------------------------ the spec
 @dataclass(frozen=True)
 class Distribution:
-    """A distribution of one random parameter (module doc)."""
+    """A distribution of one random parameter (module doc).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's spec name (``group.field`` or one of :data:`VIRTUAL`).
+    dist : str
+        The distribution, a key of :data:`DISTRIBUTIONS`.
+    args : dict
+        Its arguments (:data:`DISTRIBUTIONS`' keys, plus ``low``/``high`` truncating a
+        normal), in the parameter's unit.
+    """
 
     name: str
     dist: str
     args: dict[str, Any]
 
     def draw(self, rng: np.random.Generator) -> Any:
+        """One value of the distribution (a float, an int for ``integers``, an element for ``choice``).
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The generator to draw from.
+
+        Raises
+        ------
+        ParamError
+            A truncated normal with no draw inside its bounds in :data:`TRUNCATION_TRIES` tries.
+        """
         a = self.args
         if self.dist == "uniform":
             return float(rng.uniform(a["low"], a["high"]))
@@ -267,7 +298,40 @@ class Distribution:
 
 @dataclass(frozen=True)
 class Spec:
-    """A parsed, checked study spec."""
+    """A parsed, checked study spec.
+
+    Parameters
+    ----------
+    path : Path
+        The spec file.
+    name : str
+        The study's name (default output folder ``aeotts-out/sweeps/<name>``).
+    seed : int
+        The study seed the cases' seeds and draws derive from.
+    preset : str
+        The base preset.
+    params_file : Path or None
+        Parameter file applied to the preset.
+    conditions : tuple of str
+        The conditions every case runs in.
+    controllers : tuple of str
+        The controllers (built-in names or user specs as written).
+    samples : int
+        Random samples per grid point.
+    operator_limit_N : float or None
+        Operator limit on the NLG force for the assessment [N].
+    fixed : dict
+        [fixed]: spec name -> value, applied to every case.
+    grid : dict
+        [grid]: spec name -> list of values (a full factorial).
+    random : dict of str to Distribution
+        [random]: spec name -> distribution.
+    base : Params
+        The base parameter set (preset and parameter file).
+    user_controllers : dict
+        User controllers: entry as written -> (absolute spec the workers load, sha256 of
+        its source file).
+    """
 
     path: Path
     name: str
@@ -413,7 +477,13 @@ def _distribution(base: Params, name: str, table: Any) -> Distribution:
 
 
 def load_spec(path: str | os.PathLike) -> Spec:
-    """Parse and check the spec at ``path``; :class:`SweepError` names the first mistake."""
+    """Parse and check the spec at ``path``; :class:`SweepError` names the first mistake.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The spec (TOML, module doc).
+    """
     p = Path(path)
     data = read_toml(p, "sweep spec", SweepError)
     for k in data:
@@ -560,7 +630,35 @@ def _params_for(base: Params, values: Mapping[str, Any], where: str | None = Non
 # ------------------------------------------------------------------ cases
 @dataclass(frozen=True)
 class Case:
-    """One run of a study."""
+    """One run of a study.
+
+    Parameters
+    ----------
+    case_id : str
+        Stable hash of everything that defines the case's result (:func:`case_id`).
+    index : int
+        Position in the study's case list.
+    point : int
+        Index of the grid point.
+    sample : int
+        Index of the random sample.
+    condition : str
+        The condition.
+    controller : str
+        The controller as the spec names it.
+    seed : int
+        Sensor-noise seed.
+    runway_class : str
+        Runway roughness class.
+    runway_seed : int
+        Runway seed.
+    values : dict
+        Spec name -> value: [fixed], [grid] and [random] of this case.
+    error : str
+        Why a draw could not be made ('' if it was): the case is recorded, not run.
+    controller_spec : str
+        A user's controller: the absolute spec the worker loads ('' for a built-in one).
+    """
 
     case_id: str
     index: int
@@ -581,12 +679,28 @@ def _name_hash(name: str) -> int:
 
 
 def derived_seed(study_seed: int, sample: int) -> int:
-    """The run seed of sample ``sample`` of a study (a uint32; module doc)."""
+    """The run seed of sample ``sample`` of a study (a uint32; module doc).
+
+    Parameters
+    ----------
+    study_seed : int
+        The study's seed.
+    sample : int
+        The sample's index.
+    """
     return int(np.random.SeedSequence([int(study_seed), int(sample)]).generate_state(1)[0])
 
 
 def draw(spec: Spec, sample: int) -> tuple[dict[str, Any], str]:
-    """The random parameters of sample ``sample`` and an error message ('' if all drawn)."""
+    """The random parameters of sample ``sample`` and an error message ('' if all drawn).
+
+    Parameters
+    ----------
+    spec : Spec
+        The study.
+    sample : int
+        The sample's index (with the study seed and each name, it seeds the draw).
+    """
     out: dict[str, Any] = {}
     for name, d in spec.random.items():
         rng = np.random.default_rng(np.random.SeedSequence([spec.seed, int(sample), _name_hash(name)]))
@@ -604,7 +718,27 @@ def _fingerprint(obj: Any) -> str:
 
 def case_id(base_fp: str, condition: str, controller: str, seed: int, runway_class: str, runway_seed: int,
             values: Mapping[str, Any], operator_limit_N: float | None) -> str:
-    """A stable hash (16 hex digits) of everything that defines a case's result."""
+    """A stable hash (16 hex digits) of everything that defines a case's result.
+
+    Parameters
+    ----------
+    base_fp : str
+        Fingerprint of the base parameter set.
+    condition : str
+        The condition.
+    controller : str
+        The controller (a user's with the digest of its source).
+    seed : int
+        Sensor-noise seed.
+    runway_class : str
+        Runway roughness class.
+    runway_seed : int
+        Runway seed.
+    values : mapping
+        Spec name -> value of the case.
+    operator_limit_N : float or None
+        Operator limit on the NLG force [N].
+    """
     canon = {ALIASES.get(k, k): v for k, v in values.items() if k not in ("seed", "runway.seed", "runway.class")}
     return _fingerprint({"format": SWEEP_FORMAT, "base": base_fp, "condition": condition,
                          "controller": controller, "seed": seed, "runway_class": runway_class,
@@ -613,7 +747,13 @@ def case_id(base_fp: str, condition: str, controller: str, seed: int, runway_cla
 
 
 def expand(spec: Spec) -> list[Case]:
-    """Every case of the study, grid point × sample × condition × controller."""
+    """Every case of the study, grid point × sample × condition × controller.
+
+    Parameters
+    ----------
+    spec : Spec
+        The study.
+    """
     base_fp = _fingerprint(as_dict(spec.base))
     grid_names = list(spec.grid)
     points = list(itertools.product(*(spec.grid[k] for k in grid_names))) if grid_names else [()]
@@ -650,7 +790,13 @@ def _task(base: Params, case: Case, operator_limit_N: float | None, gains: dict 
 
 def design_gains(spec: "Spec") -> dict[str, Any]:
     """The PI gains every case of ``spec`` runs with: the Ziegler-Nichols experiment of the
-    base parameter set with [fixed] applied (module doc, "The controller")."""
+    base parameter set with [fixed] applied (module doc, "The controller").
+
+    Parameters
+    ----------
+    spec : Spec
+        The study.
+    """
     try:
         return gains_for(_params_for(spec.base, spec.fixed))
     except ParamError as exc:
@@ -666,7 +812,19 @@ def run_case(base: Params, case: Case, operator_limit_N: float | None = None,
              gains: dict | None = None) -> dict[str, Any]:
     """The row of one case: inputs, status, error, metrics, assessment (module doc). The
     braking controllers run with ``gains`` (:func:`design_gains`; None: the case's own
-    parameter set's, as ``aeotts run`` does)."""
+    parameter set's, as ``aeotts run`` does).
+
+    Parameters
+    ----------
+    base : Params
+        The study's base parameter set.
+    case : Case
+        The case.
+    operator_limit_N : float, optional
+        Operator limit on the NLG force for the assessment [N].
+    gains : dict, optional
+        PI gains of the braking controllers.
+    """
     t0 = time.perf_counter()
     row = _row_head(case)
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
@@ -776,7 +934,17 @@ def _columns(rows: list[dict[str, Any]], spec: Spec) -> list[str]:
 
 
 def write_table(out: Path, rows: list[dict[str, Any]], spec: Spec) -> list[Path]:
-    """``results.parquet`` (all columns) and ``results.csv`` (scalar columns), atomically."""
+    """``results.parquet`` (all columns) and ``results.csv`` (scalar columns), atomically.
+
+    Parameters
+    ----------
+    out : Path
+        The output folder.
+    rows : list of dict
+        One row per case.
+    spec : Spec
+        The study (column order).
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -828,7 +996,15 @@ def _spearman(x: list, y: list) -> float | None:
 
 
 def summarise(rows: list[dict[str, Any]], spec: Spec) -> dict[str, Any]:
-    """The study summary (module doc) from the rows of the current cases."""
+    """The study summary (module doc) from the rows of the current cases.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One row per case.
+    spec : Spec
+        The study.
+    """
     groups = []
     sens: dict[str, dict[str, Any]] = {k: {} for k in _sensitivity_params(spec)}
     for ctrl in spec.controllers:
@@ -916,7 +1092,22 @@ def _save(fig, path: Path) -> Path:
 
 
 def plot(out: Path, rows: list[dict[str, Any]], spec: Spec) -> list[Path]:
-    """``hist_peak_nlg_force.png`` and one ``sensitivity_<param>.png`` per swept parameter."""
+    """``hist_peak_nlg_force.png`` and one ``sensitivity_<param>.png`` per swept parameter.
+
+    Parameters
+    ----------
+    out : Path
+        The output folder.
+    rows : list of dict
+        One row per case (only the ``ok`` ones are drawn).
+    spec : Spec
+        The study.
+
+    Returns
+    -------
+    list of Path
+        The files written (none without a successful case).
+    """
     from matplotlib.figure import Figure
     ok = [r for r in rows if r.get("status") == "ok" and r.get("peak_nlg_force_N") is not None]
     files: list[Path] = []
@@ -1059,7 +1250,13 @@ def examples() -> dict[str, Path]:
 
 
 def example_path(name: str) -> Path:
-    """The shipped spec ``name`` (:func:`examples`); :class:`SweepError` for an unknown name."""
+    """The shipped spec ``name`` (:func:`examples`); :class:`SweepError` for an unknown name.
+
+    Parameters
+    ----------
+    name : str
+        The example's name (``monte-carlo``, ...).
+    """
     found = examples()
     if name not in found:
         close = difflib.get_close_matches(name, list(found), n=1)
@@ -1083,7 +1280,13 @@ def example_lines() -> list[str]:
 
 def summary_text(obj: Mapping[str, Any]) -> str:
     """The result of :func:`run_sweep` as text: key: value lines, a table of the groups
-    (controller × condition) and the rank correlations."""
+    (controller × condition) and the rank correlations.
+
+    Parameters
+    ----------
+    obj : mapping
+        The summary :func:`run_sweep` returns.
+    """
     rate = obj.get("cases_per_s")
     lines = [f"out: {obj['out']}",
              f"cases: {obj['cases']} (ran {obj['ran']}, skipped {obj['skipped']} already done): "
@@ -1119,16 +1322,22 @@ def run_sweep(spec_path: str | os.PathLike, out: str | os.PathLike | None = None
 
     Parameters
     ----------
-    spec_path : the study spec (TOML, module doc).
-    out : output folder; default ``aeotts-out/sweeps/<study name>``. An existing folder is
+    spec_path : str or PathLike
+        The study spec (TOML, module doc).
+    out : str or PathLike, optional
+        Output folder; default ``aeotts-out/sweeps/<study name>``. An existing folder is
         resumed: cases with a part in ``out/parts`` are not run again.
-    scheduler : address of a running Dask scheduler (``tcp://host:8786``); default a local
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``); default a local
         cluster of ``jobs`` worker processes with one thread each.
-    jobs : workers of the local cluster, at most :data:`aeotts_mj.apps.batch.MAX_JOBS` (default:
+    jobs : int, optional
+        Workers of the local cluster, at most :data:`aeotts_mj.apps.batch.MAX_JOBS` (default:
         one per usable CPU); capped at ``min(cases to run, usable CPUs)`` with a note on
         standard error; ignored with ``scheduler``.
-    progress : a tqdm bar over finished cases on standard error.
-    retry_failed : run the recorded failed and error cases again.
+    progress : bool
+        A tqdm bar over finished cases on standard error.
+    retry_failed : bool
+        Run the recorded failed and error cases again.
 
     Returns
     -------
