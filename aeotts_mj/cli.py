@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Callable
 
 from aeotts_mj import __version__
-from aeotts_mj.core.errors import UserError
+from aeotts_mj.core.errors import SimulationFailed, UserError
 from aeotts_mj.core.params import CONDITIONS, CONTROLLERS, PRESETS, ParamError, SimParams
 from aeotts_mj.core.result import jsonable
 
@@ -773,9 +773,7 @@ def main(argv: list[str] | None = None) -> int:
 def _is_failure(exc: BaseException) -> bool:
     """A simulation that failed (divergence, NaN) in a command that has no partial output
     of its own to write (crosscheck, bench, tune's rig): one line, exit 3."""
-    from aeotts_mj.engines.analytic import AnalyticError
-    from aeotts_mj.loop.simulation import SimulationFailed
-    return isinstance(exc, (SimulationFailed, AnalyticError))
+    return isinstance(exc, SimulationFailed)
 
 
 def _is_user_error(exc: BaseException) -> bool:

@@ -16,8 +16,12 @@ import numpy as np
 import pytest
 
 from aeotts_mj.engines import analytic as A
+from aeotts_mj.engines import physics
+from aeotts_mj.loop import analytic as analytic_loop, period
+from aeotts_mj.loop.analytic import simulate
 from aeotts_mj.engines import model
 from aeotts_mj.laws import terrain
+from aeotts_mj.core.errors import SimulationFailed
 from aeotts_mj.core.params import G, ParamError, longitudinal_masses
 from aeotts_mj.core.presets import preset
 
@@ -31,7 +35,7 @@ def _paper():
 def _standard_unbraked():
     """The standard condition, tug unbraked, aircraft on its anti-skid (LSODA, default)."""
     p = _paper()
-    return A.simulate(p, "standard", "none", 1, tug_brake_torque=(0.0, 0.0))
+    return simulate(p, "standard", "none", 1, tug_brake_torque=(0.0, 0.0))
 
 
 # ------------------------------------------------------------------- statics
@@ -192,7 +196,7 @@ def test_free_rolling_stays_at_equilibrium():
     p = dataclasses.replace(p, sim=dataclasses.replace(p.sim, brake_onset=10.0))
     flat = terrain.Profile(x0=p.runway.start_x, dx=p.runway.resolution,
                            heights=np.zeros(int(round(p.runway.length / p.runway.resolution)) + 1))
-    r = A.simulate(p, "standard", "none", 1, profile=flat, duration=1.0, stop=False)
+    r = simulate(p, "standard", "none", 1, profile=flat, duration=1.0, stop=False)
     c = r.columns
     for col in ("tug_z_m", "tug_pitch_rad", "aircraft_z_m", "aircraft_pitch_rad"):
         assert np.max(np.abs(c[col])) < 1e-6, col
@@ -207,7 +211,7 @@ def test_solver_methods_agree():
     # in the same 10 ms period while catching a mis-specified tolerance (rtol 1e-3 fails).
     p = _paper()
     ra = _standard_unbraked().metrics()
-    rb = A.simulate(p, "standard", "none", 1, tug_brake_torque=(0.0, 0.0), method="Radau").metrics()
+    rb = simulate(p, "standard", "none", 1, tug_brake_torque=(0.0, 0.0), method="Radau").metrics()
     assert rb["braking_distance_m"] == pytest.approx(ra["braking_distance_m"], rel=1e-4)
     assert rb["peak_nlg_force_N"] == pytest.approx(ra["peak_nlg_force_N"], rel=1e-3)
 
@@ -260,7 +264,7 @@ def test_prescribed_main_brake_torque():
     # the bristle and 2 Hz ringing average out), and zero before onset.
     p = _paper()
     T = 1.0e5
-    r = A.simulate(p, "standard", "none", 1, tug_brake_torque=(0.0, 0.0), main_brake_torque=T, duration=2.5)
+    r = simulate(p, "standard", "none", 1, tug_brake_torque=(0.0, 0.0), main_brake_torque=T, duration=2.5)
     c = r.columns
     t = c["time_s"]
     on = p.sim.brake_onset
@@ -274,18 +278,18 @@ def test_off_runway_is_an_error():
     # A runway shorter than the train: the first evaluation reads outside it.
     p = _paper()
     short = terrain.Profile(x0=-5.0, dx=0.05, heights=np.zeros(101))
-    with pytest.raises(A.AnalyticError, match="runway"):
-        A.simulate(p, "standard", "none", 1, profile=short, duration=0.05)
+    with pytest.raises(SimulationFailed, match="runway"):
+        simulate(p, "standard", "none", 1, profile=short, duration=0.05)
 
 
 def test_bad_inputs():
     p = _paper()
     with pytest.raises(ParamError):
-        A.simulate(p, "standard", "none", 1, tug_brake_torque=(-1.0, 0.0), duration=0.05)
+        simulate(p, "standard", "none", 1, tug_brake_torque=(-1.0, 0.0), duration=0.05)
     with pytest.raises(ParamError):
-        A.simulate(p, "standard", "no-such-controller", 1, duration=0.05)
+        simulate(p, "standard", "no-such-controller", 1, duration=0.05)
     with pytest.raises(ParamError):
-        A.simulate(p, "standard", "none", 1, duration=-1.0)
+        simulate(p, "standard", "none", 1, duration=-1.0)
 
 
 def test_columns_are_the_result_columns():
@@ -301,11 +305,13 @@ def test_columns_are_the_result_columns():
         assert np.all(np.isfinite(r.columns[col])), col
 
 
-def test_no_multibody_code_is_shared():
-    # The brief: share force laws and parameters, never the multibody dynamics. analytic.py
-    # must not import mujoco, model, plant, callbacks (sim only for its ControlInput
-    # dataclass, inside simulate()).
-    tree = ast.parse(inspect.getsource(A))
+@pytest.mark.parametrize("module", [A, analytic_loop, period, physics], ids=lambda m: m.__name__)
+def test_no_multibody_code_is_shared(module):
+    # The brief: share force laws and parameters, never the multibody dynamics. The
+    # analytic engine, its run (loop.analytic), the loop both engines share (loop.period)
+    # and the engine interface (engines.physics) must not import mujoco, model, plant or
+    # callbacks (test_layers.py checks the whole import graph).
+    tree = ast.parse(inspect.getsource(module))
     names = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):

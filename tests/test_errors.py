@@ -24,8 +24,7 @@ EXPECTED = {
     "apps.batch.ClaimError": (UserError, ValueError),
     "core.assessment.AssessmentError": (UserError, ValueError),
     "cli.UserError": (UserError, Exception),
-    "loop.simulation.SimulationFailed": (SimulationError, RuntimeError),
-    "engines.analytic.AnalyticError": (SimulationError, RuntimeError),
+    "core.errors.SimulationFailed": (SimulationError, RuntimeError),
     "engines.plant.OffRunway": (UserError, RuntimeError),         # off the runway at the start: bad input
     "engines.callbacks.CallbackConflict": (SimulationError, RuntimeError),
 }
@@ -48,3 +47,17 @@ def test_cli_tells_user_errors_by_their_base():
     assert cli._is_user_error(ParamError("x")) and cli._is_user_error(FileNotFoundError("f"))
     assert not cli._is_user_error(SimulationFailed("diverged", 1.0))
     assert not cli._is_user_error(RuntimeError("a bug"))
+
+
+def test_one_failure_exception_for_both_engines():
+    # Both engines' runs fail with the one core.errors.SimulationFailed (exit 3 on the command
+    # line): the MuJoCo run's module exports that very class, the analytic engine's former
+    # AnalyticError is gone, and the message carries the simulated time to 0.1 ms.
+    from aeotts_mj.core.errors import SimulationFailed
+    from aeotts_mj.engines import analytic as engine
+    from aeotts_mj.loop import simulation
+    assert simulation.SimulationFailed is SimulationFailed
+    assert not hasattr(engine, "AnalyticError")
+    exc = SimulationFailed("diverged", 1.25, None)
+    assert exc.time_s == 1.25 and exc.result is None
+    assert str(exc) == "simulation failed at t = 1.2500 s: diverged"

@@ -10,8 +10,9 @@
 * **The two engines are independent.** The analytic engine (``engines/analytic.py``)
   reaches none of the MuJoCo engine's modules (``engines/model.py``, ``plant.py``,
   ``callbacks.py``) through any chain of imports, and the MuJoCo engine does not import
-  the analytic one.
-* **No MuJoCo on the analytic path.** Importing the analytic engine, or any module of
+  the analytic one; nor does the analytic run reach the MuJoCo engine.
+* **No MuJoCo on the analytic path.** Importing the analytic engine, its run above it
+  (``engines/physics.py``, ``loop/period.py``, ``loop/analytic.py``), or any module of
   core, laws or control, leaves ``mujoco`` out of ``sys.modules`` (checked in a fresh
   interpreter: the interpreter's own state, not the source).
 * **No function-local imports of the package's own modules outside ``cli.py``** (the
@@ -33,8 +34,12 @@ PKG = Path(__file__).resolve().parents[1] / "aeotts_mj"
 LAYERS = ("core", "laws", "control", "engines", "loop", "apps")
 """The layers, bottom up: a module of ``LAYERS[i]`` imports only from ``LAYERS[:i + 1]``."""
 
-MUJOCO_ENGINE = ("aeotts_mj.engines.model", "aeotts_mj.engines.plant", "aeotts_mj.engines.callbacks")
+MUJOCO_ENGINE = ("aeotts_mj.engines.model", "aeotts_mj.engines.plant", "aeotts_mj.engines.callbacks",
+                 "aeotts_mj.engines.mujoco_physics")
 ANALYTIC_ENGINE = "aeotts_mj.engines.analytic"
+ANALYTIC_RUN = ("aeotts_mj.engines.physics", "aeotts_mj.loop.period", "aeotts_mj.loop.analytic")
+"""The analytic engine's run above it: the engine interface, the loop both engines share and
+the analytic builder; like the engine, none of them may reach MuJoCo."""
 
 
 def _module_name(path: Path) -> str:
@@ -183,6 +188,9 @@ def test_the_engines_do_not_import_each_other():
     assert not _reach(edges, ANALYTIC_ENGINE) & set(MUJOCO_ENGINE), "the analytic engine reaches MuJoCo's"
     for m in MUJOCO_ENGINE:
         assert ANALYTIC_ENGINE not in _reach(edges, m), f"{m} reaches the analytic engine"
+    for m in ANALYTIC_RUN:
+        assert m in MODULES, m
+        assert not _reach(edges, m) & set(MUJOCO_ENGINE), f"{m} reaches the MuJoCo engine"
 
 
 def test_no_mujoco_import_below_the_engines():
@@ -198,9 +206,9 @@ def test_no_mujoco_import_below_the_engines():
     assert not bad, f"modules below the engines that import mujoco: {sorted(set(bad))}"
 
 
-@pytest.mark.parametrize("layer", ["core", "laws", "control", "analytic"])
+@pytest.mark.parametrize("layer", ["core", "laws", "control", "analytic", "analytic-run"])
 def test_importing_leaves_mujoco_out(layer):
-    mods = ([ANALYTIC_ENGINE] if layer == "analytic" else
+    mods = ([ANALYTIC_ENGINE] if layer == "analytic" else list(ANALYTIC_RUN) if layer == "analytic-run" else
             sorted(m for m in MODULES if layer_of(m) == LAYERS.index(layer)))
     code = (f"import sys, importlib; [importlib.import_module(m) for m in {mods!r}]; "
             f"print(sorted(m for m in sys.modules if m == 'mujoco' or m.startswith('mujoco.')))")

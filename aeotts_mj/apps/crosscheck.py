@@ -1,7 +1,7 @@
 r"""The MuJoCo model against the independent analytic model, on the same inputs.
 
 ``crosscheck(condition, controller, seed, params)`` runs one braking case twice: with
-``sim.Simulation`` (MuJoCo, ``plant.py``) and with ``analytic.simulate`` (the paper's
+``sim.Simulation`` (MuJoCo, ``plant.py``) and with ``loop.analytic.simulate`` (the paper's
 equations as an ODE, ``solve_ivp``), on the same runway profile, the same parameter
 set, the same anti-skid law, and either the same controller (a fresh instance of the
 same factory in each loop, with the same seeded sensor noise) or the same prescribed tug
@@ -47,7 +47,7 @@ import numpy as np
 import mujoco
 
 from aeotts_mj.engines import analytic, callbacks, model as model_mod
-from aeotts_mj.loop import simulation as sim_mod
+from aeotts_mj.loop import analytic as analytic_loop, simulation as sim_mod
 from aeotts_mj.laws import terrain
 from aeotts_mj.core.params import CONTROLLERS, G, ParamError, Params, get_condition
 from aeotts_mj.engines.plant import Plant
@@ -309,7 +309,7 @@ def crosscheck(condition: str = "standard", controller: str = "none", seed: int 
     rm = run_mujoco(params, condition, controller, seed, profile=profile,
                     tug_brake_torque=tug_brake_torque if prescribed else None, duration=duration,
                     controller_factory=controller_factory, estimator_factory=estimator_factory)
-    ra = analytic.simulate(params, condition, controller, seed, profile=profile, duration=duration,
+    ra = analytic_loop.simulate(params, condition, controller, seed, profile=profile, duration=duration,
                            paper_literal=paper_literal, tug_brake_torque=tug_brake_torque if prescribed else None,
                            controller_factory=controller_factory, estimator_factory=estimator_factory,
                            method=method, force_sample_lag=params.sim.timestep if align_force_lag else 0.0)
@@ -328,7 +328,7 @@ def crosscheck(condition: str = "standard", controller: str = "none", seed: int 
                             "the first stop; nrmse_range divides by (max - min) of the MuJoCo trace instead")
     out["mujoco_force_lag_s"] = params.sim.timestep
     if with_literal and not paper_literal:
-        rl = analytic.simulate(params, condition, controller, seed, profile=profile, duration=duration,
+        rl = analytic_loop.simulate(params, condition, controller, seed, profile=profile, duration=duration,
                                paper_literal=True, tug_brake_torque=tug_brake_torque if prescribed else None,
                                controller_factory=controller_factory, estimator_factory=estimator_factory,
                                method=method)
@@ -502,7 +502,7 @@ def passive_runs(params: Params | None = None, condition: str = "class-c", seed:
                 p.sim, timestep=float(mujoco_timestep), control_substeps=int(round(period / mujoco_timestep))))
         out["mujoco"] = run_mujoco(pm, condition, "none", seed, profile=profile, duration=duration)
     if "analytic" in models:
-        out["analytic"] = analytic.simulate(p, condition, "none", seed, profile=profile, duration=duration,
+        out["analytic"] = analytic_loop.simulate(p, condition, "none", seed, profile=profile, duration=duration,
                                             stop=False)
     return out
 

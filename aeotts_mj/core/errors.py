@@ -8,7 +8,7 @@ one of two kinds that the command line maps to its exit codes (docs/cli.md):
 * :class:`SimulationError`: a run that started failed (the integration diverged, a wheel
   left the runway): exit 3 where the command keeps the partial output.
 
-The concrete classes (``params.ParamError``, ``sim.SimulationFailed``, ...) keep their
+The concrete classes (``params.ParamError``, :class:`SimulationFailed`, ...) keep their
 names and, as a second base, the standard exception they always had (``ValueError`` or
 ``RuntimeError``), so that ``except ValueError`` in user code still catches them. This
 module imports nothing of the package: every layer may import it.
@@ -16,7 +16,7 @@ module imports nothing of the package: every layer may import it.
 
 from __future__ import annotations
 
-__all__ = ["AeottsError", "UserError", "SimulationError"]
+__all__ = ["AeottsError", "UserError", "SimulationError", "SimulationFailed"]
 
 
 class AeottsError(Exception):
@@ -29,3 +29,24 @@ class UserError(AeottsError):
 
 class SimulationError(AeottsError):
     """A simulation failed after it started: exit 3, the partial output marked partial."""
+
+
+class SimulationFailed(SimulationError, RuntimeError):
+    """A braking run failed, in either engine (it diverged, left the runway, or its
+    controller raised or returned an invalid command).
+
+    Parameters
+    ----------
+    message : str
+        What failed.
+    time_s : float
+        The simulated time reached [s].
+    result : result.Result, optional
+        The partial result (``partial`` true, ``failure`` the message): the rows up to the
+        last complete control period.
+    """
+
+    def __init__(self, message: str, time_s: float, result=None):
+        super().__init__(f"simulation failed at t = {time_s:.4f} s: {message}")
+        self.time_s = time_s
+        self.result = result

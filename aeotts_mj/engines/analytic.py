@@ -140,24 +140,21 @@ inconsistencies do:
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from aeotts_mj.laws import terrain, tire as tire_mod
-from aeotts_mj.control import tune
-from aeotts_mj.laws.brakes import AntiSkid, HydraulicBrake
-from aeotts_mj.control.interface import Measurements, Oracle
-from aeotts_mj.core.errors import SimulationError
 from aeotts_mj.control.estimator import make_estimator
-from aeotts_mj.core.params import CONTROLLERS, G, ParamError, Params, get_condition, longitudinal_masses
-from aeotts_mj.core.result import COLUMNS, Result, record_estimate
-from aeotts_mj.laws.sensors import Sensors
+from aeotts_mj.core.errors import SimulationFailed
+from aeotts_mj.core.names import WHEELS
+from aeotts_mj.core.params import G, ParamError, Params, longitudinal_masses
+from aeotts_mj.laws import terrain
 from aeotts_mj.laws.statics import rigid_start
 
 # ----------------------------------------------------------------- state layout
@@ -224,15 +221,6 @@ def _default_atol() -> np.ndarray:
     a[I["om3"]:I["om5"] + 1] = 1e-4
     a[22:25] = 1e-9
     return a
-
-
-class AnalyticError(SimulationError, RuntimeError):
-    """The analytic model failed (integrator failure, a wheel off the runway profile)."""
-
-    def __init__(self, message: str, time_s: float, result=None):
-        super().__init__(f"analytic model failed at t = {time_s:.4f} s: {message}")
-        self.time_s = time_s
-        self.result = result
 
 
 # ------------------------------------------------------------------- inputs
@@ -433,12 +421,12 @@ class AnalyticModel:
             try:
                 dq = np.linalg.solve(J, -r)
             except np.linalg.LinAlgError:
-                raise AnalyticError("the static equilibrium on the runway is singular (a wheel or a PUHS "
+                raise SimulationFailed("analytic model: the static equilibrium on the runway is singular (a wheel or a PUHS "
                                     "contact unloaded at rest)", 0.0) from None
             q = q + dq
             if float(np.max(np.abs(dq))) < tol:
                 return q
-        raise AnalyticError(f"no static equilibrium on the runway after {START_MAX_ITER} Newton iterations", 0.0)
+        raise SimulationFailed(f"analytic model: no static equilibrium on the runway after {START_MAX_ITER} Newton iterations", 0.0)
 
     def solve_statics(self) -> StaticSolution:
         """The preloads that make the nominal geometry an equilibrium of these equations.
@@ -872,260 +860,164 @@ class SolverStats:
     integrate_s: float = 0.0
 
 
-def simulate(params: Params, condition: str = "standard", controller: str = "none", seed: int = 1, *,
-             profile=None, duration: float | None = None, paper_literal: bool = False,
-             tug_brake_torque=None, main_brake_torque=None, controller_factory: Callable | None = None,
-             estimator_factory: Callable | None = None, method: str = DEFAULT_METHOD,
-             rtol: float = DEFAULT_RTOL, atol=None, stop: bool = True, reuse_jacobian: bool = True,
-             force_sample_lag: float = 0.0):
-    """One braking case with the analytic model, in the loop of ``sim.Simulation.run``.
+class AnalyticPhysics:
+    """The analytic model as a :class:`.physics.Physics`: the ODE integrated period by period.
 
-    Per control period of ``sim.control_substeps × sim.timestep`` (10 ms): the anti-skid's
-    target slip and the surface scales are computed at the period's start and held; the
-    ODE is integrated over the period by ``solve_ivp``; then the sensors, the estimator
-    and the controller run and the tug's hydraulic brakes step (their torque capacities
-    are held over the next period), exactly as in ``sim.py``. The run stops when the
-    aircraft, after brake onset, is slower than ``sim.stop_speed``.
+    Each :meth:`advance` integrates :meth:`AnalyticModel.rhs` over one control period with
+    ``solve_ivp`` (the inputs held), starting with the last period's final step size and,
+    for Radau and BDF, its Jacobian (:class:`JacobianCache`). The readouts are
+    :meth:`AnalyticModel.evaluate` at the period's end.
 
     Parameters
     ----------
-    params : Params
-    condition : str
-        ``standard``, ``wet`` or ``class-c`` (the runway class and the wet film).
-    controller : str
-        A controller name (``params.CONTROLLERS``), made by ``controller_factory``
-        (default ``tune.make_tuned_controller``: the named controller with its parameter set's tuned gains); ignored when ``tug_brake_torque`` is given.
-    seed : int
-        Runway seed (and the sensors' noise seed).
-    profile : terrain.Profile, optional
-        The runway (default: ``terrain.load_runway`` of the condition's class and ``seed``).
-    duration : float, optional
-        Largest simulated time [s] (default ``sim.max_duration``).
-    paper_literal : bool
-        The paper-literal variant (module docstring).
-    tug_brake_torque : pair or callable, optional
-        Prescribed tug brake torque capacities [N·m] (see :func:`_as_torque_fn`), sampled at
-        each period's start and held (as MuJoCo's brakes are).
-    main_brake_torque : float or callable, optional
-        A prescribed main-wheel friction-brake capacity [N·m] (constant from onset, or a
-        callable of the time since onset), held per period, instead of the anti-skid
-        servo. Analytic side only: ``sim.py`` always runs the anti-skid.
+    am : AnalyticModel
+        The model (its inputs are set by :meth:`set_inputs`).
     method, rtol, atol
-        ``solve_ivp`` settings (implicit: Radau, BDF or LSODA).
-    stop : bool
-        Stop at the aircraft's stop (else run the whole duration).
+        ``solve_ivp`` settings (implicit: Radau, BDF or LSODA; ``atol`` None:
+        :func:`_default_atol`).
     reuse_jacobian : bool
-        Radau/BDF: start each period with the previous period's Jacobian (:class:`JacobianCache`).
+        Radau/BDF: start each period with the previous period's Jacobian.
     force_sample_lag : float
-        Record the force signals (Ft, F_GF, PUHS contacts, tyre loads, forces, brake torques)
-        from the state this long [s] before each sample time, as MuJoCo's run loop does
-        (its callbacks see the state at the start of the last physics step, one
-        ``sim.timestep`` before ``time_s``); positions, speeds and spins stay at the sample
-        time. 0 (default): everything at the sample time.
-
-    Returns
-    -------
-    result.Result
-        The columns of ``result.COLUMNS`` that apply (the others NaN), at the MuJoCo run's
-        sample times; ``meta`` holds the solver statistics and the statics.
+        Read the force signals (Ft, F_GF, PUHS contacts, tyre loads, forces, brake torques)
+        from the state this long [s] before each period's end, as MuJoCo's callbacks see
+        them (one ``sim.timestep`` before the sample); 0: everything at the sample time.
     """
-    cond = get_condition(condition)
-    torque_fn = _as_torque_fn(tug_brake_torque)
-    if main_brake_torque is None:
-        main_fn = None
-    elif callable(main_brake_torque):
-        main_fn = main_brake_torque
-    else:
-        T3 = float(main_brake_torque)
-        if not math.isfinite(T3) or T3 < 0:
-            raise ParamError(f"a prescribed main brake torque must be finite and >= 0, got {main_brake_torque!r}")
-        main_fn = lambda s: T3 if s >= -1e-9 else 0.0  # noqa: E731
-    if torque_fn is None and controller not in CONTROLLERS:
-        raise ParamError(f"unknown controller {controller!r}; choose one of {', '.join(CONTROLLERS)}")
-    if profile is None:
-        profile = terrain.load_runway(cond.runway_class, seed, params.runway)
-    am = AnalyticModel(params, profile, paper_literal=paper_literal)
-    sp = params.sim
-    period = sp.timestep * sp.control_substeps
-    duration = sp.max_duration if duration is None else float(duration)
-    if not (math.isfinite(duration) and 0 < duration <= 3600):
-        raise ParamError(f"duration must be a number of seconds in (0, 3600], got {duration!r}")
-    n_periods = int(math.ceil(duration / period - 1e-9))
-    atol = _default_atol() if atol is None else atol
-    sensors = Sensors(params.sensors, seed, period)
-    brakes = (HydraulicBrake(params.brakes, period), HydraulicBrake(params.brakes, period))
-    antiskid = AntiSkid(params.brakes, params.main_tire)
-    if torque_fn is None:
-        if controller_factory is None:
-            controller_factory = tune.make_tuned_controller
-        ctrl = controller_factory(controller, params, period)
-        if estimator_factory is None:
-            estimator_factory = null_estimator_factory if controller == "none" else default_estimator_factory()
-    else:
-        ctrl = None
-        estimator_factory = estimator_factory or null_estimator_factory
-    estimator = estimator_factory(params, period, am.statics)
-    bp = params.brakes
-    onset = sp.brake_onset
-    cols = {name: np.full(n_periods + 1, np.nan) for name in COLUMNS}
-    y = am.initial_state()
-    stats = SolverStats()
-    # A 25x25 dense LU is faster than scipy's sparse path (jac_sparsity), measured.
-    jac = JacobianCache(am) if (method in ("Radau", "BDF") and reuse_jacobian) else None
-    caps = [0.0, 0.0, 0.0]
-    slip_targets = [0.0, 0.0, 0.0]
-    required = 0.0
-    est = None
-    tb = [0.0, 0.0]                  # tug torque capacities (prescribed) for the record
-    failure = ""
-    stopped = False
-    k_last = 0
-    first_step = None
-    wall0 = time.perf_counter()
-    out = am.evaluate(0.0, y)
-    _record(am, cols, 0, 0.0, y, out, None, (math.nan, math.nan), out["omega"], slip_targets, required,
-            brakes, tb if torque_fn else None, params)
-    t = 0.0
-    for k in range(1, n_periods + 1):
-        v_ac = float(y[I["vx2"]])
-        scales = tire_mod.wheel_scales(params, cond.wet, max(v_ac, 0.0))
-        F_n3 = out["F_n"][2]
-        lam_ref = antiskid.target_slip(t - onset, max(v_ac, 0.0), F_n3, scales[2])
-        slip_targets[2] = lam_ref
-        braking = t >= onset - 1e-12
-        if main_fn is None:
-            am.inputs = Inputs(caps=[caps[0], caps[1], 0.0], scales=list(scales),
-                               servo_slip=lam_ref if braking else -1.0,
-                               servo_cap=bp.aircraft_torque_max if braking else 0.0)
+
+    def __init__(self, am: AnalyticModel, *, method: str = DEFAULT_METHOD, rtol: float = DEFAULT_RTOL,
+                 atol=None, reuse_jacobian: bool = True, force_sample_lag: float = 0.0):
+        self.am = am
+        sp = am.params.sim
+        self.period = sp.timestep * sp.control_substeps
+        self.method, self.rtol = method, rtol
+        self.atol = _default_atol() if atol is None else atol
+        self.force_sample_lag = force_sample_lag
+        self.y = am.initial_state()
+        self.stats = SolverStats()
+        # A 25x25 dense LU is faster than scipy's sparse path (jac_sparsity), measured.
+        self.jac = JacobianCache(am) if (method in ("Radau", "BDF") and reuse_jacobian) else None
+        self.first_step = None
+        self.t = 0.0
+        self.k = 0                       # control periods integrated
+        self.out: dict[str, Any] = {}
+
+    @contextlib.contextmanager
+    def stepping(self) -> Iterator[None]:
+        """Nothing to install; on entry the signals of the initial state."""
+        self.out = self.am.evaluate(self.t, self.y)
+        yield
+
+    def set_inputs(self, tug_caps, scales, main_slip: float, main_cap: float) -> None:
+        """The :class:`Inputs` held over the next period (:meth:`.physics.Physics.set_inputs`)."""
+        if main_slip >= 0.0:
+            self.am.inputs = Inputs(caps=[tug_caps[0], tug_caps[1], 0.0], scales=list(scales),
+                                    servo_slip=main_slip, servo_cap=main_cap)
         else:
-            slip_targets[2] = 0.0
-            am.inputs = Inputs(caps=[caps[0], caps[1], float(main_fn(t - onset))], scales=list(scales))
+            self.am.inputs = Inputs(caps=[tug_caps[0], tug_caps[1], main_cap], scales=list(scales))
+
+    def advance(self) -> str:
+        """One period of ``solve_ivp``; ``""`` or why it failed."""
+        am, period = self.am, self.period
+        k = self.k + 1
         t1 = k * period          # the period grid exactly (the MuJoCo side snaps its clock to it)
         t_int = time.perf_counter()
         opts = {}
-        if jac is not None:
-            jac.reuse()
-            opts["jac"] = jac
+        if self.jac is not None:
+            self.jac.reuse()
+            opts["jac"] = self.jac
+        lag = self.force_sample_lag
         try:
-            sol = solve_ivp(am.rhs, (t, t1), y, method=method, rtol=rtol, atol=atol,
-                            first_step=first_step, dense_output=force_sample_lag > 0.0, **opts)
+            sol = solve_ivp(am.rhs, (self.t, t1), self.y, method=self.method, rtol=self.rtol, atol=self.atol,
+                            first_step=self.first_step, dense_output=lag > 0.0, **opts)
         except Exception as exc:      # noqa: BLE001 - reported with the time
-            failure = f"{type(exc).__name__}: {exc}"
-            k_last = k - 1
-            break
+            return f"{type(exc).__name__}: {exc}"
+        stats = self.stats
         stats.integrate_s += time.perf_counter() - t_int
         stats.nfev += sol.nfev
-        stats.njev += sol.njev if jac is None else 0
+        stats.njev += sol.njev if self.jac is None else 0
         stats.nlu += sol.nlu
         stats.periods += 1
         if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
-            failure = f"solve_ivp: {sol.message}"
-            k_last = k - 1
-            break
+            return f"solve_ivp: {sol.message}"
         if am.off_runway:
-            failure = "a wheel left the runway profile (runway too short for this run)"
-            k_last = k - 1
-            break
+            return "a wheel left the runway profile (runway too short for this run)"
         if sol.t.size >= 2:
-            first_step = float(min(max(sol.t[-1] - sol.t[-2], 1e-7), period))
-        y_prev, y = y, sol.y[:, -1].copy()
-        t = t1
-        out = am.evaluate(t, y)
-        if force_sample_lag > 0.0:
-            lagged = am.evaluate(t - force_sample_lag, sol.sol(max(t - force_sample_lag, sol.t[0])))
+            self.first_step = float(min(max(sol.t[-1] - sol.t[-2], 1e-7), period))
+        self.y = sol.y[:, -1].copy()
+        self.t = t = t1
+        self.k = k
+        out = am.evaluate(t, self.y)
+        if lag > 0.0:
+            lagged = am.evaluate(t - lag, sol.sol(max(t - lag, sol.t[0])))
             for key in ("Ft", "F_GF", "contact", "F_n", "F_N", "F_x", "tau_b"):
                 out[key] = lagged[key]
             out["v"] = lagged["v"]
-        # sense
-        v_now = (float(y[I["vx1"]]), float(y[I["vx2"]]))
-        a_true = ((v_now[0] - y_prev[I["vx1"]]) / period, (v_now[1] - y_prev[I["vx2"]]) / period)
-        a1m, a2m, om = sensors.measure(a_true[0], a_true[1], out["omega"])
-        loads = tuple(out["F_N"])
-        if torque_fn is None:
-            tb_tug = (brakes[0].torque, brakes[1].torque)
-            est = estimator.step(t, (a1m, a2m), om, loads, tb_tug, scales, t >= onset)
-            ms = Measurements(t=t, t_onset=onset, estimate=est, omega_meas=om,
-                              brake_pressure_Pa=(brakes[0].p, brakes[1].p), brake_torque_Nm=tb_tug,
-                              speed_meas=est.v1 if est is not None else v_now[0], oracle=Oracle(loads, scales))
-            cmd = ctrl.step(ms)
-            diag = cmd.diagnostics or {}
-            slip_targets[0] = diag.get("slip_target_front", 0.0)
-            slip_targets[1] = diag.get("slip_target_rear", 0.0)
-            required = diag.get("required_force_N", 0.0)
-            caps[0] = brakes[0].step(cmd.front_Pa)
-            caps[1] = brakes[1].step(cmd.rear_Pa)
-        else:
-            tb[0], tb[1] = (float(v) for v in torque_fn(t - onset))
-            caps[0], caps[1] = tb[0], tb[1]
-        _record(am, cols, k, t, y, out, est, (a1m, a2m), om, slip_targets, required, brakes,
-                tb if torque_fn else None, params)
-        k_last = k
-        if stop and t >= onset and v_now[1] < sp.stop_speed:
-            stopped = True
-            break
-    n = k_last + 1
-    if jac is not None:
-        stats.njev = jac.evaluations
-    wall = time.perf_counter() - wall0
-    result = Result(condition=cond.name, controller=controller if torque_fn is None else "prescribed",
-                    seed=seed, columns={k_: v[:n].copy() for k_, v in cols.items()}, brake_onset_s=onset,
-                    stopped=stopped, partial=bool(failure), failure=failure, wall_time_s=wall,
-                    meta={"model": "analytic", "paper_literal": bool(paper_literal), "method": method,
-                          "rtol": rtol, "control_period_s": period, "nfev": stats.nfev, "njev": stats.njev,
-                          "nlu": stats.nlu, "integrate_s": stats.integrate_s,
-                          "statics": am.statics.as_dict()})
-    if failure:
-        raise AnalyticError(failure, t, result)
-    return result
+        self.out = out
+        return ""
 
+    @property
+    def time(self) -> float:
+        """The end of the last period integrated [s] (on the period grid)."""
+        return self.t
 
-_WHEELS = ("tug_front", "tug_rear", "main")
+    def speeds(self) -> tuple[float, float]:
+        """Tug and aircraft speeds ẋ1, ẋ2 [m/s]."""
+        y = self.y
+        return float(y[I["vx1"]]), float(y[I["vx2"]])
 
+    def wheel_spins(self) -> tuple[float, float, float]:
+        """Absolute wheel spins ω3, ω4, ω5 [rad/s]."""
+        return self.out["omega"]
 
-def _record(am: AnalyticModel, c, k, t, y, out, est, acc_meas, omega_meas, slip_targets, required, brakes,
-            prescribed, params) -> None:
-    """One row of the ``result.COLUMNS`` that the analytic model has (same meaning as sim.py's)."""
-    c["time_s"][k] = t
-    c["ft_N"][k] = out["Ft"]
-    c["fgf_N"][k] = out["F_GF"]
-    c["puhs_front_N"][k], c["puhs_rear_N"][k], c["puhs_base_N"][k] = out["contact"]
-    c["tug_speed_mps"][k] = y[I["vx1"]]
-    c["aircraft_speed_mps"][k] = y[I["vx2"]]
-    c["tug_x_m"][k] = y[I["x1"]]
-    c["aircraft_x_m"][k] = y[I["x2"]]
-    c["tug_z_m"][k] = y[I["z1"]]
-    c["tug_pitch_rad"][k] = y[I["th1"]]
-    c["aircraft_z_m"][k] = y[I["z2"]]
-    c["aircraft_pitch_rad"][k] = y[I["th2"]]
-    c["nlg_strut_m"][k] = out["strut"][0]
-    c["mlg_strut_m"][k] = out["strut"][1]
-    c["tug_accel_meas_mps2"][k], c["aircraft_accel_meas_mps2"][k] = acc_meas
-    if prescribed is None:
-        c["brake_pressure_front_Pa"][k] = brakes[0].p
-        c["brake_pressure_rear_Pa"][k] = brakes[1].p
-    else:
-        g = params.brakes.tug_torque_gain
-        c["brake_pressure_front_Pa"][k] = prescribed[0] / g
-        c["brake_pressure_rear_Pa"][k] = prescribed[1] / g
-    c["required_force_N"][k] = required
-    record_estimate(c, k, est)
-    # the MuJoCo joint coordinates (wheel hinges relative to their carrier)
-    th1 = y[I["th1"]]
-    for name, val in (("tug_x", y[I["x1"]]), ("tug_z", y[I["z1"]]), ("tug_pitch", th1),
-                      ("tug_front_wheel_spin", y[I["phi3"]] - th1), ("tug_rear_wheel_spin", y[I["phi4"]] - th1),
-                      ("aircraft_x", y[I["x2"]]), ("aircraft_z", y[I["z2"]]), ("aircraft_pitch", y[I["th2"]]),
-                      ("nlg_z", y[I["z3"]]), ("mlg_z", y[I["z4"]]), ("main_wheel_spin", y[I["phi5"]])):
-        key = f"qpos_{name}"
-        if key in c:
-            c[key][k] = val
-    R = (am.R1, am.R1, am.R2)
-    for j, name in enumerate(_WHEELS):
-        v = out["v"][j]
-        c[f"{name}_slip"][k] = (v - out["omega"][j] * R[j]) / v if v > params.tug_tire.v_eps else 0.0
-        c[f"{name}_slip_target"][k] = slip_targets[j]
-        c[f"{name}_normal_load_N"][k] = out["F_N"][j]
-        c[f"{name}_braking_force_N"][k] = -out["F_x"][j]
-        c[f"{name}_brake_torque_Nm"][k] = -out["tau_b"][j]
-        c[f"{name}_omega_radps"][k] = out["omega"][j]
-        c[f"{name}_omega_meas_radps"][k] = omega_meas[j]
-        c[f"{name}_bristle_m"][k] = out["bristle"][j]
+    def normal_loads(self) -> tuple[float, float, float]:
+        """The tyre loads the friction model uses [N] (paper-literal: Eqs. 6-8)."""
+        return tuple(self.out["F_N"])
+
+    def antiskid_load(self) -> float:
+        """The main tyre's spring load [N]."""
+        return self.out["F_n"][2]
+
+    def record(self, columns: dict[str, np.ndarray], k: int) -> None:
+        """Row ``k`` of the columns the analytic model has (same meaning as MuJoCo's)."""
+        am, c, t, y, out = self.am, columns, self.t, self.y, self.out
+        c["time_s"][k] = t
+        c["ft_N"][k] = out["Ft"]
+        c["fgf_N"][k] = out["F_GF"]
+        c["puhs_front_N"][k], c["puhs_rear_N"][k], c["puhs_base_N"][k] = out["contact"]
+        c["tug_speed_mps"][k] = y[I["vx1"]]
+        c["aircraft_speed_mps"][k] = y[I["vx2"]]
+        c["tug_x_m"][k] = y[I["x1"]]
+        c["aircraft_x_m"][k] = y[I["x2"]]
+        c["tug_z_m"][k] = y[I["z1"]]
+        c["tug_pitch_rad"][k] = y[I["th1"]]
+        c["aircraft_z_m"][k] = y[I["z2"]]
+        c["aircraft_pitch_rad"][k] = y[I["th2"]]
+        c["nlg_strut_m"][k] = out["strut"][0]
+        c["mlg_strut_m"][k] = out["strut"][1]
+        # the MuJoCo joint coordinates (wheel hinges relative to their carrier)
+        th1 = y[I["th1"]]
+        for name, val in (("tug_x", y[I["x1"]]), ("tug_z", y[I["z1"]]), ("tug_pitch", th1),
+                          ("tug_front_wheel_spin", y[I["phi3"]] - th1), ("tug_rear_wheel_spin", y[I["phi4"]] - th1),
+                          ("aircraft_x", y[I["x2"]]), ("aircraft_z", y[I["z2"]]), ("aircraft_pitch", y[I["th2"]]),
+                          ("nlg_z", y[I["z3"]]), ("mlg_z", y[I["z4"]]), ("main_wheel_spin", y[I["phi5"]])):
+            key = f"qpos_{name}"
+            if key in c:
+                c[key][k] = val
+        R = (am.R1, am.R1, am.R2)
+        v_eps = am.params.tug_tire.v_eps
+        for j, name in enumerate(WHEELS):
+            v = out["v"][j]
+            c[f"{name}_slip"][k] = (v - out["omega"][j] * R[j]) / v if v > v_eps else 0.0
+            c[f"{name}_normal_load_N"][k] = out["F_N"][j]
+            c[f"{name}_braking_force_N"][k] = -out["F_x"][j]
+            c[f"{name}_brake_torque_Nm"][k] = -out["tau_b"][j]
+            c[f"{name}_omega_radps"][k] = out["omega"][j]
+            c[f"{name}_bristle_m"][k] = out["bristle"][j]
+
+    def meta(self, periods: int) -> dict[str, Any]:
+        """The variant, the solver and its statistics, and the model's statics."""
+        am, stats = self.am, self.stats
+        if self.jac is not None:
+            stats.njev = self.jac.evaluations
+        return {"model": "analytic", "paper_literal": bool(am.paper_literal), "method": self.method,
+                "rtol": self.rtol, "control_period_s": self.period, "nfev": stats.nfev, "njev": stats.njev,
+                "nlu": stats.nlu, "integrate_s": stats.integrate_s, "statics": am.statics.as_dict()}
