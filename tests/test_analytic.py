@@ -320,3 +320,23 @@ def test_no_multibody_code_is_shared(module):
         elif isinstance(node, ast.Import):
             names.update(a.name for a in node.names)
     assert not names & {"mujoco", "model", "plant", "callbacks"}
+
+
+def test_both_engines_implement_the_physics_interface():
+    # The loop (loop.period) reaches an engine only through engines.physics.Physics: each
+    # engine class must have every member the protocol declares, methods with the protocol's
+    # parameter names and properties as properties (a missing or renamed one fails here, not
+    # in the middle of a run).
+    from aeotts_mj.engines.mujoco_physics import MujocoPhysics
+    members = {n: v for n, v in vars(physics.Physics).items() if not n.startswith("_")}
+    assert {"set_inputs", "advance", "time", "speeds", "wheel_spins", "normal_loads", "antiskid_load",
+            "record", "meta", "stepping"} <= set(members)
+    for cls in (A.AnalyticPhysics, MujocoPhysics):
+        for name, proto in members.items():
+            impl = getattr(cls, name)
+            if isinstance(proto, property):
+                assert isinstance(impl, property), (cls.__name__, name)
+            else:
+                assert list(inspect.signature(impl).parameters) == list(inspect.signature(proto).parameters), \
+                    (cls.__name__, name)
+        assert "period" in physics.Physics.__annotations__

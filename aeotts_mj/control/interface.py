@@ -25,7 +25,7 @@ run calls them through it exactly as it calls a user's class
 
 A command outside [0, ``params.brakes.tug_pressure_max``] Pa, a NaN, anything but a
 :class:`Command`, or an exception from ``step`` ends the run as a simulation failure
-(``sim.SimulationFailed``: exit 3 on the command line, the partial result marked partial)
+(``core.errors.SimulationFailed``: exit 3 on the command line, the partial result marked partial)
 naming the controller's class.
 
 This module imports nothing of the package but :mod:`aeotts_mj.core.params` (the exception of

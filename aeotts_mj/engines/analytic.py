@@ -387,7 +387,7 @@ class AnalyticModel:
 
         Newton on the accelerations of those coordinates (velocities zero, inputs as set),
         Jacobian by forward differences of :data:`START_FD_STEP`; raises
-        :class:`AnalyticError` if it does not converge in :data:`START_MAX_ITER` steps.
+        :class:`~aeotts_mj.core.errors.SimulationFailed` if it does not converge in :data:`START_MAX_ITER` steps.
         """
         idx = [I[n] for n in START_COORDS]
         acc = [NQ + i for i in idx]
@@ -781,7 +781,7 @@ def natural_frequencies(M: np.ndarray, K: np.ndarray, C: np.ndarray | None = Non
     return out
 
 
-# ----------------------------------------------------------------- run loop
+# ------------------------------------------------- the engine of the run loop
 class _NullEstimator:
     """Stands in for the UKF when the controller does not need it (open-loop runs)."""
 
