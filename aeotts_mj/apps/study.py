@@ -777,7 +777,13 @@ def summarise(results: dict, wall: float, jobs: int, users: Sequence[str] = ()) 
     users : sequence of str
         Labels of the user controllers.
     """
-    cases = [r.metrics | {"outputs": r.outputs} for r in results.values()]
+    # in the study's own order (variants, conditions, controllers, then the users'), not in the
+    # order the worker processes finished them: results.json is the same from run to run
+    order = {v.name: i for i, v in enumerate(VARIANTS)}
+    ctl = {c: i for i, c in enumerate(tuple(CONTROLLERS) + tuple(users))}
+    keys = sorted(results, key=lambda k: (order.get(k[0], len(order)), CONDITIONS.index(k[1])
+                                          if k[1] in CONDITIONS else len(CONDITIONS), ctl.get(k[2], len(ctl)), k))
+    cases = [results[k].metrics | {"outputs": results[k].outputs} for k in keys]
     variants = {}
     for v in VARIANTS:
         res = {(c, k): results[(v.name, c, k)] for c, k in CASES}
