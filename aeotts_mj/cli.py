@@ -157,16 +157,19 @@ def _provenance(args, params, runway: dict) -> dict:
             "params_digest": digest(params), **runway,
             "initial_speed_mps": params.sim.initial_speed,
             "command_line": shlex.join(["aeotts", *getattr(args, "argv", [])]),
-            "sensing_model": SENSING_MODEL}
+            "sensing_model": SENSING_MODEL,
+            "estimator": getattr(args, "estimator", None) or "ukf"}
 
 
 def _run_stem(args, params, runway: dict) -> str:
     """``{preset}_{condition}_{controller}_seed{seed}``, then ``_runway{CLASS}`` or
-    ``_runway-{file}`` for --runway, and ``_p{digest}`` (8 hex digits of the resolved
+    ``_runway-{file}`` for --runway, ``_est-{class}`` for --estimator, and ``_p{digest}`` (8 hex digits of the resolved
     parameters) when --params, --set or --speed-kmh changed the preset."""
     from aeotts_mj.core.params import digest
     from aeotts_mj.core.presets import preset
     stem = f"{args.preset}_{args.condition}_{getattr(args, 'controller_label', args.controller)}_seed{args.seed}"
+    if getattr(args, "estimator_label", None):
+        stem += f"_est-{args.estimator_label}"
     if runway["runway_source"] == "class":
         stem += f"_runway{runway['runway_class']}"
     elif runway["runway_source"] == "file":
@@ -289,6 +292,23 @@ def _user_controller(args):
     return cls
 
 
+def _user_estimator(args):
+    """The class of ``args.estimator`` (``path/to/file.py:ClassName`` or
+    ``package.module:ClassName``, loaded now: a ParamError, exit 2, if it cannot be), or None
+    for the UKF. Sets ``args.estimator_label``, its part of the output file names."""
+    from aeotts_mj.control.interface import controller_file_label, load_estimator
+    args.estimator_label = None
+    if not getattr(args, "estimator", None):
+        return None
+    try:
+        cls = load_estimator(args.estimator)
+    except ParamError as exc:
+        _debug_traceback(args, exc.__cause__)
+        raise
+    args.estimator_label = controller_file_label(cls)
+    return cls
+
+
 def _debug_traceback(args, exc: BaseException | None) -> None:
     """With ``--debug``, the traceback of ``exc`` (a user's code that raised) on standard error."""
     if exc is not None and getattr(args, "debug", False):
@@ -297,9 +317,11 @@ def _debug_traceback(args, exc: BaseException | None) -> None:
 
 
 def cmd_run(args) -> int:
-    from aeotts_mj.loop.simulation import Simulation, SimulationFailed
+    from aeotts_mj.loop.period import run_keeping_partial
+    from aeotts_mj.loop.simulation import Simulation
     params = _load_params(args)
     controller = _user_controller(args)
+    estimator = _user_estimator(args)
     profile, runway = _runway(args, params)
     duration = args.duration or params.sim.max_duration
     _check_memory(duration, params)
@@ -311,15 +333,14 @@ def cmd_run(args) -> int:
     _refuse_existing((csv_path, spectrum_path, rrd), args.force)
     provenance = _provenance(args, params, runway)
     try:
-        sim = Simulation(params, args.condition, controller, args.seed, profile=profile)
-    except ParamError as exc:      # a user's controller whose constructor raised
+        sim = Simulation(params, args.condition, controller, args.seed, profile=profile, estimator=estimator)
+    except ParamError as exc:      # a user's controller or estimator whose constructor raised
         _debug_traceback(args, exc.__cause__)
         raise
     progress = _progress(sim, f"{args.condition}/{args.controller_label}", enabled=not args.quiet)
     outputs: list[str] = []
-    try:
-        result = sim.run(args.duration, progress=progress.update)
-    except SimulationFailed as exc:
+    result, exc = run_keeping_partial(lambda: sim.run(args.duration, progress=progress.update))
+    if exc is not None:
         progress.close()
         _debug_traceback(args, exc.__cause__)
         obj = exc.result.metrics() if exc.result is not None else {}
@@ -668,8 +689,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--force", action="store_true",
                     help="replace existing outputs (default: refuse before simulating, exit 2)")
     sp.add_argument("--quiet", action="store_true", help="no progress bar (default: a bar on standard error)")
+    sp.add_argument("--estimator", metavar="FILE.py:CLASS",
+                    help="a user's estimator instead of the UKF: path/to/file.py:ClassName or "
+                    "package.module:ClassName, an aeotts_mj.control.interface.Estimator (default: the UKF)")
     sp.add_argument("--debug", action="store_true",
-                    help="print the traceback of a user's controller that fails to load or raises "
+                    help="print the traceback of a user's controller or estimator that fails to load or raises "
                     "(default: one line)")
     common(sp)
     sp.set_defaults(func=cmd_run)

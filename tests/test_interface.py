@@ -9,6 +9,7 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pytest
 
 from aeotts_mj.control import controllers as C, estimator as E, interface as I, tune
@@ -251,3 +252,86 @@ def test_cli_step_that_raises_exit_3_partial(tmp_path, debug):
     files = sorted(p.name for p in (tmp_path / "out").iterdir())
     assert files == ["paper_standard_Raises_seed1.partial.csv"]
     assert (tmp_path / "out" / files[0]).read_text(encoding="utf-8").startswith("# PARTIAL")
+
+
+# ------------------------------------------------------------- a user's estimator
+UKF_SUBCLASS = """
+from aeotts_mj.control.estimator import UKFEstimator
+class MyUKF(UKFEstimator):
+    '''The package's UKF, as a user's estimator class: the public path must give the same run.'''
+"""
+
+BAD_ESTIMATORS = """
+import math
+from aeotts_mj import Estimate, Estimator
+class Raises(Estimator):
+    def step(self, t, accel, omega, normal_loads, tug_brake_torques, scales, braking):
+        if t >= 0.1:
+            raise ZeroDivisionError("covariance")
+        return None
+class NaNForce(Estimator):
+    def step(self, t, accel, omega, normal_loads, tug_brake_torques, scales, braking):
+        return Estimate(t, math.nan, 11.1, 11.1, 0, 0, 0, 0, 0, 0, 0, 0) if t >= 0.1 else None
+class WrongType(Estimator):
+    def step(self, t, accel, omega, normal_loads, tug_brake_torques, scales, braking):
+        return {"Ft": 0.0} if t >= 0.1 else None
+class NoStep:
+    pass
+class BadInit(Estimator):
+    def __init__(self, params, period_s, statics):
+        raise RuntimeError("no calibration file")
+    def step(self, *a):
+        return None
+"""
+
+
+@pytest.mark.slow
+def test_user_estimator_through_the_public_path_equals_the_builtin_ukf(tmp_path, paper):
+    """The UKF loaded as a user's class (a subclass adding nothing) runs the same case as the
+    built-in path to the last bit: the public estimator interface has no back door."""
+    _write(tmp_path, UKF_SUBCLASS, "my_ukf.py")
+    a = Simulation(paper, "standard", "opt-fuzzy", 1).run(1.6)
+    b = Simulation(paper, "standard", "opt-fuzzy", 1, estimator=f"{tmp_path / 'my_ukf.py'}:MyUKF").run(1.6)
+    for k in ("ft_N", "ft_est_N", "brake_pressure_rear_Pa", "aircraft_speed_est_mps"):
+        assert np.array_equal(a.columns[k], b.columns[k], equal_nan=True), k
+
+
+@pytest.mark.parametrize("cls, words", [
+    ("Raises", ["estimator Raises", "step raised ZeroDivisionError", "covariance"]),
+    ("NaNForce", ["estimator NaNForce", "Ft = nan", "not a finite number"]),
+    ("WrongType", ["estimator WrongType", "returned dict", "Estimate or None"]),
+])
+def test_user_estimator_that_fails_ends_the_run_as_a_failure(tmp_path, paper, cls, words):
+    _write(tmp_path, BAD_ESTIMATORS, "bad_est.py")
+    sim = Simulation(paper, "standard", "none", 1, estimator=f"{tmp_path / 'bad_est.py'}:{cls}")
+    with pytest.raises(SimulationFailed) as e:
+        sim.run(0.5)
+    msg = str(e.value)
+    assert "\n" not in msg and all(w in msg for w in words), msg
+    # the period at t = 0.1 s fails: the rows before it are kept, marked partial
+    assert e.value.result.partial and e.value.result.columns["time_s"][-1] < 0.1 + 1e-9
+
+
+@pytest.mark.parametrize("spec, words", [
+    ("{dir}/bad_est.py:NoStep", ["estimator", "NoStep", "has no step"]),
+    ("{dir}/bad_est.py:Absent", ["estimator", "has no Absent"]),
+    ("{dir}/nowhere.py:X", ["estimator", "file not found"]),
+    ("{dir}/bad_est.py:BadInit", ["estimator BadInit", "constructor", "no calibration file"]),
+])
+def test_user_estimator_bad_input_is_a_param_error(tmp_path, paper, spec, words):
+    _write(tmp_path, BAD_ESTIMATORS, "bad_est.py")
+    with pytest.raises(ParamError) as e:
+        Simulation(paper, "standard", "none", 1, estimator=spec.format(dir=tmp_path))
+    assert all(w in str(e.value) for w in words), str(e.value)
+
+
+def test_cli_user_estimator_exit_codes(tmp_path):
+    """--estimator: a class that cannot be loaded is exit 2 (one line); one whose step raises
+    is exit 3 with the estimator named and the partial CSV (named for the estimator)."""
+    _write(tmp_path, BAD_ESTIMATORS, "bad_est.py")
+    r = _cli(["run", "--controller", "none", "--estimator", "bad_est.py:NoStep", "--quiet"], tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "NoStep" in r.stderr, r.stderr
+    r = _cli(["run", "--controller", "none", "--estimator", "bad_est.py:Raises", "--duration", "0.3",
+              "--quiet", "--out", "out"], tmp_path)
+    assert r.returncode == 3 and "estimator Raises" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["paper_standard_none_seed1_est-Raises.partial.csv"]

@@ -17,7 +17,8 @@ from aeotts_mj.core import assessment
 from aeotts_mj.engines import model
 from aeotts_mj.core.params import G, Params, longitudinal_masses
 from aeotts_mj.core.presets import b737_800, preset
-from aeotts_mj.loop.simulation import Simulation, SimulationFailed
+from aeotts_mj.loop.period import run_keeping_partial
+from aeotts_mj.loop.simulation import Simulation
 
 __all__ = [
     "braking_load_transfer", "static_summary", "compare", "compare_markdown",
@@ -71,13 +72,11 @@ def static_summary(params: Params) -> dict[str, float]:
 # -------------------------------------------------------------- comparison
 def _run(params: Params, controller: str, seed: int, duration: float | None) -> dict[str, Any]:
     try:
-        res = Simulation(params, "standard", controller, seed).run(duration)
-    except SimulationFailed as exc:
-        if exc.result is None:
-            return {"controller": controller, "error": str(exc)}
-        res = exc.result
+        res, failed = run_keeping_partial(lambda: Simulation(params, "standard", controller, seed).run(duration))
     except Exception as exc:  # a controller still under construction: report, do not stop
         return {"controller": controller, "error": f"{type(exc).__name__}: {exc}"}
+    if res is None:
+        return {"controller": controller, "error": str(failed)}
     m = res.metrics()
     c, w = res.columns, res.window()
     _, m_ac = longitudinal_masses(params)

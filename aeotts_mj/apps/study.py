@@ -56,7 +56,8 @@ from aeotts_mj.control.interface import controller_factory, controller_file_labe
 from aeotts_mj.core.params import CONDITIONS, CONTROLLERS, G, ParamError, Params, apply_overrides
 from aeotts_mj.core.presets import PAPER_LOAD_SPLIT, TABLE1_LOAD_SPLIT, b737_800
 from aeotts_mj.core.result import jsonable
-from aeotts_mj.loop.simulation import Simulation, SimulationFailed
+from aeotts_mj.loop.period import run_keeping_partial
+from aeotts_mj.loop.simulation import Simulation
 
 __all__ = [
     "METHODS", "CASES", "PAPER_PEAK_1E4N", "PAPER_RMS_1E4N", "PAPER_DISTANCE_M",
@@ -485,10 +486,7 @@ def _run_case(args) -> CaseResult:
             raise
         m = _failed_metrics(condition, controller, seed, str(exc)) | {"variant": variant.name, "onset_s": math.nan}
         return CaseResult(variant.name, condition, controller, m, {}, [])
-    try:
-        result = sim.run()
-    except SimulationFailed as exc:
-        result = exc.result
+    result, _ = run_keeping_partial(sim.run)
     m = result.metrics()
     m["controller"] = controller
     m["variant"] = variant.name
@@ -781,8 +779,9 @@ def summarise(results: dict, wall: float, jobs: int, users: Sequence[str] = ()) 
     # order the worker processes finished them: results.json is the same from run to run
     order = {v.name: i for i, v in enumerate(VARIANTS)}
     ctl = {c: i for i, c in enumerate(tuple(CONTROLLERS) + tuple(users))}
-    keys = sorted(results, key=lambda k: (order.get(k[0], len(order)), CONDITIONS.index(k[1])
-                                          if k[1] in CONDITIONS else len(CONDITIONS), ctl.get(k[2], len(ctl)), k))
+    cond = {c: i for i, c in enumerate(CONDITIONS)}
+    keys = sorted(results, key=lambda k: (order.get(k[0], len(order)), cond.get(k[1], len(cond)),
+                                          ctl.get(k[2], len(ctl)), k))
     cases = [results[k].metrics | {"outputs": results[k].outputs} for k in keys]
     variants = {}
     for v in VARIANTS:

@@ -173,7 +173,8 @@ from aeotts_mj.core.resources import data_dir
 from aeotts_mj.core.result import jsonable, make_output_dir, write_atomic
 from aeotts_mj.core.params import (CONDITIONS, CONTROLLERS, G, Params, ParamError, apply_overrides, as_dict,
                                    describe, longitudinal_masses, read_toml)
-from aeotts_mj.loop.simulation import Simulation, SimulationFailed
+from aeotts_mj.loop.period import run_keeping_partial
+from aeotts_mj.loop.simulation import Simulation
 from aeotts_mj.apps.study import absolute_spec
 from aeotts_mj.control.tune import gains_for
 
@@ -845,14 +846,10 @@ def run_case(base: Params, case: Case, operator_limit_N: float | None = None,
         else:
             sim = Simulation(params, case.condition, case.controller, case.seed, profile=profile,
                              controller_factory=lambda name, p, period: make_controller(name, p, period, g))
-        try:
-            result = sim.run()
-            row["status"], row["error"] = "ok", ""
-        except SimulationFailed as exc:
-            if exc.result is None:
-                raise
-            result = exc.result
-            row["status"], row["error"] = "failed", _one_line(exc)
+        result, failed = run_keeping_partial(sim.run)
+        if result is None:
+            raise failed
+        row["status"], row["error"] = ("failed", _one_line(failed)) if failed else ("ok", "")
         metrics = result.metrics()
         metrics.pop("outputs", None)
         failure = metrics.pop("failure", "")

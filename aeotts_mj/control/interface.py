@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import abc
 import importlib
+import math
 import importlib.util
 import sys
 from dataclasses import dataclass
@@ -49,7 +50,8 @@ from aeotts_mj.core.params import ParamError, Params, longitudinal_masses
 __all__ = ["INTERFACE_VERSION", "SENSING_MODELS", "DEFAULT_SENSING", "RECORDED_DIAGNOSTICS",
            "Estimate", "Oracle", "Measurements", "Command", "Controller", "Estimator",
            "CommandError", "check_command", "load_controller", "controller_factory",
-           "controller_label", "controller_file_label", "longitudinal_masses"]
+           "controller_label", "controller_file_label", "load_estimator", "estimator_factory",
+           "EstimateError", "check_estimate", "longitudinal_masses"]
 
 INTERFACE_VERSION = "1"
 """Version of this interface. A change of a field's name, meaning or unit, or of a method's
@@ -320,6 +322,50 @@ def check_command(cmd: Any, p_max: float, who: str) -> Command:
 
 
 # ------------------------------------------------------------------ loading
+def _load_class(spec: str, kind: str, call: str) -> type:
+    """The class named by ``spec`` (:func:`load_controller`), ``kind`` naming it in messages
+    and ``call`` its required method's signature."""
+    form = "path/to/file.py:ClassName or package.module:ClassName"
+    if not isinstance(spec, str) or spec.count(":") < 1:
+        raise ParamError(f"{kind} {spec!r}: expected {form}")
+    where, _, cls_name = spec.rpartition(":")
+    if not where or not cls_name.isidentifier():
+        raise ParamError(f"{kind} {spec!r}: expected {form}")
+    if where.endswith(".py") or "/" in where or "\\" in where:
+        path = Path(where)
+        if not path.is_file():
+            raise ParamError(f"{kind} {spec!r}: file not found: {path}")
+        mod_name = f"aeotts_user_{kind}_{abs(hash(str(path.resolve()))):x}"
+        try:
+            s = importlib.util.spec_from_file_location(mod_name, path)
+            if s is None or s.loader is None:
+                raise ImportError(f"not a Python file: {path}")
+            module = importlib.util.module_from_spec(s)
+            sys.modules[mod_name] = module
+            s.loader.exec_module(module)
+        except Exception as exc:
+            sys.modules.pop(mod_name, None)
+            raise ParamError(f"{kind} {spec!r}: cannot load {path}: {type(exc).__name__}: {exc}") from exc
+    else:
+        try:
+            module = importlib.import_module(where)
+        except ModuleNotFoundError as exc:
+            raise ParamError(f"{kind} {spec!r}: no module named {exc.name or where!r}") from exc
+        except Exception as exc:
+            raise ParamError(f"{kind} {spec!r}: cannot import {where}: {type(exc).__name__}: {exc}") from exc
+    cls = getattr(module, cls_name, None)
+    if cls is None:
+        raise ParamError(f"{kind} {spec!r}: {where} has no {cls_name}")
+    if not isinstance(cls, type):
+        raise ParamError(f"{kind} {spec!r}: {cls_name} is not a class")
+    if not callable(getattr(cls, "step", None)):
+        raise ParamError(f"{kind} {spec!r}: class {cls_name} has no {call} method")
+    if getattr(cls, "__abstractmethods__", None):
+        raise ParamError(f"{kind} {spec!r}: class {cls_name} leaves abstract "
+                         f"{', '.join(sorted(cls.__abstractmethods__))}")
+    return cls
+
+
 def load_controller(spec: str) -> type:
     """The controller class named by ``spec``.
 
@@ -340,44 +386,29 @@ def load_controller(spec: str) -> type:
         If the spec has no ``:``, the file or module is not there or fails to import, the
         class is missing, or it is not a class with a callable ``step``.
     """
-    if not isinstance(spec, str) or spec.count(":") < 1:
-        raise ParamError(f"controller {spec!r}: expected path/to/file.py:ClassName or package.module:ClassName")
-    where, _, cls_name = spec.rpartition(":")
-    if not where or not cls_name.isidentifier():
-        raise ParamError(f"controller {spec!r}: expected path/to/file.py:ClassName or package.module:ClassName")
-    if where.endswith(".py") or "/" in where or "\\" in where:
-        path = Path(where)
-        if not path.is_file():
-            raise ParamError(f"controller {spec!r}: file not found: {path}")
-        mod_name = f"aeotts_user_controller_{abs(hash(str(path.resolve()))):x}"
-        try:
-            s = importlib.util.spec_from_file_location(mod_name, path)
-            if s is None or s.loader is None:
-                raise ImportError(f"not a Python file: {path}")
-            module = importlib.util.module_from_spec(s)
-            sys.modules[mod_name] = module
-            s.loader.exec_module(module)
-        except Exception as exc:
-            sys.modules.pop(mod_name, None)
-            raise ParamError(f"controller {spec!r}: cannot load {path}: {type(exc).__name__}: {exc}") from exc
-    else:
-        try:
-            module = importlib.import_module(where)
-        except ModuleNotFoundError as exc:
-            raise ParamError(f"controller {spec!r}: no module named {exc.name or where!r}") from exc
-        except Exception as exc:
-            raise ParamError(f"controller {spec!r}: cannot import {where}: {type(exc).__name__}: {exc}") from exc
-    cls = getattr(module, cls_name, None)
-    if cls is None:
-        raise ParamError(f"controller {spec!r}: {where} has no {cls_name}")
-    if not isinstance(cls, type):
-        raise ParamError(f"controller {spec!r}: {cls_name} is not a class")
-    if not callable(getattr(cls, "step", None)):
-        raise ParamError(f"controller {spec!r}: class {cls_name} has no step(measurements) method")
-    if getattr(cls, "__abstractmethods__", None):
-        raise ParamError(f"controller {spec!r}: class {cls_name} leaves abstract "
-                         f"{', '.join(sorted(cls.__abstractmethods__))}")
-    return cls
+    return _load_class(spec, "controller", "step(measurements)")
+
+
+def load_estimator(spec: str) -> type:
+    """The estimator class named by ``spec``, as :func:`load_controller` for a controller.
+
+    Parameters
+    ----------
+    spec : str
+        ``path/to/file.py:ClassName`` or ``package.module:ClassName``; the class is an
+        :class:`Estimator` (built as ``Class(params, period_s, statics)``, with ``step``).
+
+    Returns
+    -------
+    type
+        The class (not yet built: :func:`estimator_factory` builds it).
+
+    Raises
+    ------
+    ParamError
+        As :func:`load_controller`.
+    """
+    return _load_class(spec, "estimator", "step(t, accel, omega, ...)")
 
 
 def controller_label(cls: type) -> str:
@@ -413,3 +444,63 @@ def controller_factory(cls: type) -> Callable[[str, Params, float], Any]:
             raise ParamError(f"controller {cls.__name__}: constructor {cls.__name__}(params, period_s) raised "
                              f"{type(exc).__name__}: {exc}") from exc
     return build
+
+
+def estimator_factory(cls: type) -> Callable[[Params, float, Any], Any]:
+    """A ``Simulation`` estimator factory ``(params, period_s, statics) -> cls(params, period_s, statics)``.
+
+    Parameters
+    ----------
+    cls : type
+        An estimator class (:func:`load_estimator`).
+
+    Returns
+    -------
+    callable
+        The factory; it raises :class:`ParamError` (naming the class) if the constructor
+        raises.
+    """
+    def build(params: Params, period_s: float, statics: Any):
+        try:
+            return cls(params, period_s, statics)
+        except Exception as exc:
+            raise ParamError(f"estimator {cls.__name__}: constructor {cls.__name__}(params, period_s, statics) "
+                             f"raised {type(exc).__name__}: {exc}") from exc
+    return build
+
+
+class EstimateError(ValueError):
+    """An estimator's ``step`` raised or returned something that is not an estimate; the
+    message names the estimator's class (a run turns it into a simulation failure)."""
+
+
+def check_estimate(est: Any, who: str) -> Estimate | None:
+    """``est`` if it is None or an :class:`Estimate` of finite numbers, else :class:`EstimateError`.
+
+    Parameters
+    ----------
+    est : object
+        What the estimator's ``step`` returned.
+    who : str
+        The estimator, for the message (e.g. its class name).
+
+    Raises
+    ------
+    EstimateError
+        If ``est`` is neither None nor an Estimate, or one of its fields is not a finite number.
+    """
+    if est is None:
+        return None
+    if not isinstance(est, Estimate):
+        raise EstimateError(f"estimator {who}: step returned {type(est).__name__}, not an "
+                            f"aeotts_mj.control.interface.Estimate or None")
+    for name in Estimate.__slots__:
+        v = getattr(est, name)
+        # a NaN or an infinity fails isfinite; a non-number raises TypeError
+        try:
+            ok = math.isfinite(v)
+        except TypeError:
+            ok = False
+        if not ok:
+            raise EstimateError(f"estimator {who}: estimate field {name} = {v!r} is not a finite number")
+    return est

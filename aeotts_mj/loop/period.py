@@ -32,7 +32,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from aeotts_mj.control.interface import RECORDED_DIAGNOSTICS, CommandError, Measurements, Oracle, check_command
+from aeotts_mj.control.interface import (RECORDED_DIAGNOSTICS, CommandError, EstimateError, Measurements, Oracle,
+                                         check_command, check_estimate)
 from aeotts_mj.core.errors import SimulationFailed
 from aeotts_mj.core.names import WHEELS
 from aeotts_mj.core.params import Condition, Params
@@ -41,6 +42,8 @@ from aeotts_mj.engines.physics import Physics
 from aeotts_mj.laws import tire
 from aeotts_mj.laws.brakes import AntiSkid
 from aeotts_mj.laws.sensors import Sensors
+
+__all__ = ["STAGES", "ControlLoop", "record_diagnostics", "run_keeping_partial"]
 
 STAGES = ("inputs", "physics", "sense", "estimate", "control", "actuate", "record")
 """The stages of a control period whose wall time a run accounts in ``Result.meta``
@@ -155,7 +158,8 @@ class ControlLoop:
         Raises
         ------
         SimulationFailed
-            The engine failed, or the controller raised or returned an invalid command;
+            The engine failed, the estimator raised or returned something other than an
+            estimate of finite numbers, or the controller raised or returned an invalid command;
             ``result`` holds the rows up to the last complete period.
         """
         ph, params = self.physics, self.params
@@ -170,6 +174,7 @@ class ControlLoop:
         b0, b1 = self.brakes
         tug_torque, main_torque = self.tug_torque, self.main_torque
         who = type(self.controller).__name__
+        who_est = type(self.estimator).__name__
         caps = [0.0, 0.0]
         tb = [0.0, 0.0]                  # prescribed tug torque capacities, for the record
         slip_targets = [0.0, 0.0, 0.0]
@@ -220,7 +225,17 @@ class ControlLoop:
                 if tug_torque is None:
                     # estimate
                     tb_tug = (b0.torque, b1.torque)
-                    est = estimator.step(t, (a1m, a2m), om, loads, tb_tug, scales, t >= onset)
+                    try:
+                        est = check_estimate(estimator.step(t, (a1m, a2m), om, loads, tb_tug, scales, t >= onset),
+                                             who_est)
+                    except EstimateError as exc:   # not an estimate: a failure of the run
+                        failure, cause = str(exc), exc
+                        k_last = k - 1
+                        break
+                    except Exception as exc:       # the estimator's own code raised
+                        failure, cause = f"estimator {who_est}: step raised {type(exc).__name__}: {exc}", exc
+                        k_last = k - 1
+                        break
                     c4 = clock()
                     # control
                     ms = Measurements(t=t, t_onset=onset, estimate=est, omega_meas=om,
@@ -286,3 +301,27 @@ class ControlLoop:
         for (kt, km), lam_t, om in zip(_LOOP_KEYS, slip_targets, omega_meas):
             c[kt][k] = lam_t
             c[km][k] = om
+
+
+def run_keeping_partial(run: Callable[[], Result]) -> tuple[Result | None, SimulationFailed | None]:
+    """Call ``run`` and keep what a failed run simulated: one rule for every caller.
+
+    Parameters
+    ----------
+    run : callable
+        ``() -> Result``, e.g. ``lambda: sim.run(duration)``; may raise
+        :class:`SimulationFailed`.
+
+    Returns
+    -------
+    result : Result or None
+        The complete result, or the failed run's partial result (``result.partial`` is
+        True; None if the run failed before its first row).
+    failure : SimulationFailed or None
+        The failure (its ``time_s`` is the simulated time reached), or None.
+    """
+    try:
+        return run(), None
+    except SimulationFailed as exc:
+        return exc.result, exc
+

@@ -24,7 +24,8 @@ from aeotts_mj.control import tune
 from aeotts_mj.control.estimator import make_estimator
 from aeotts_mj.control.interface import (DEFAULT_SENSING, Measurements, Oracle,
                                          controller_factory as user_controller_factory, controller_label,
-                                         load_controller)
+                                         estimator_factory as user_estimator_factory, load_controller,
+                                         load_estimator)
 from aeotts_mj.core.errors import SimulationFailed
 from aeotts_mj.core.params import CONTROLLERS, Params, ParamError, get_condition
 from aeotts_mj.core.result import Result
@@ -85,17 +86,27 @@ class Simulation:
     estimator_factory, controller_factory : callable, optional
         ``(params, period_s, statics) -> Estimator`` and ``(name, params, period_s) ->
         Controller`` (default :func:`estimator.make_estimator`, :func:`control.make_controller`).
+    estimator : str or type, optional
+        A user's estimator instead of the UKF: ``path/to/file.py:ClassName``,
+        ``package.module:ClassName`` (:func:`interface.load_estimator`) or an
+        :class:`interface.Estimator` class (built as ``cls(params, period_s, statics)``);
+        not together with ``estimator_factory``.
 
     Raises
     ------
     ParamError
-        On an unknown controller or a bad seed, or a user's controller that cannot be
-        loaded or built.
+        On an unknown controller or a bad seed, or a user's controller or estimator that
+        cannot be loaded or built.
     """
 
     def __init__(self, params: Params, condition: str = "standard", controller: str | type = "opt-fuzzy",
                  seed: int = 1, profile=None, estimator_factory: Callable | None = None,
-                 controller_factory: Callable | None = None):
+                 controller_factory: Callable | None = None, estimator: str | type | None = None):
+        if estimator is not None:
+            if estimator_factory is not None:
+                raise ParamError("give an estimator or an estimator_factory, not both")
+            est_cls = estimator if isinstance(estimator, type) else load_estimator(estimator)
+            estimator_factory = user_estimator_factory(est_cls)
         user_cls = None
         if isinstance(controller, type):
             user_cls = controller
