@@ -225,6 +225,7 @@ import numpy as np
 
 from aeotts_mj.control.interface import Estimate, Estimator
 from aeotts_mj.core.params import ESTIMATOR_MIN_RATE, G, ParamError, Params, longitudinal_masses
+from aeotts_mj.laws.lugre import bristle_beta, bristle_update_mean, stribeck_g
 from aeotts_mj.laws.sensors import accel_delay as accel_delay_of, accel_noise_std
 
 __all__ = ["Estimate", "UKFEstimator", "make_estimator", "MIN_RATE"]
@@ -436,26 +437,13 @@ class UKFEstimator(Estimator):
         z(T) at the end of the step [m] is appended to it for each speed."""
         wR, s0, s1, s2, T, z0 = self.wR3, self._s0, self._s1, self._s2, self.T, self.zb
         sc, muc, dmu, ivs, psi = self.scale3, self._muc, self._dmu, self._ivs, self._psi
-        kwr = self._kap * abs(wR)
+        kap = self._kap
         m_N3 = -self.N3
-        exp, expm1, sqrt = math.exp, math.expm1, math.sqrt
         out = []
         for v2 in v2s:
             vr = wR - (v2 - shift)
-            avr = abs(vr)
-            e = exp(-sqrt(avr * ivs)) if psi == 0.5 else exp(-((avr * ivs) ** psi))
-            g = sc * (muc + dmu * e)
-            if g < 1e-12:
-                g = 1e-12
-            beta = s0 * avr / g + kwr
-            y = beta * T
-            if y > 1e-9:
-                zss = vr / beta
-                zT = zss + (z0 - zss) * exp(-y)
-                zbar = zss + (z0 - zss) * (-expm1(-y) / y)
-            else:
-                zT = z0 + vr * T
-                zbar = z0 + 0.5 * vr * T
+            g = stribeck_g(vr, sc, muc, dmu, ivs, psi, 1e-12)
+            zT, zbar = bristle_update_mean(z0, vr, bristle_beta(vr, wR, g, s0, kap), T, 1e-9)
             out.append(m_N3 * (s0 * zbar + s1 * (zT - z0) / T + s2 * vr))
             if ends is not None:
                 ends.append(zT)
@@ -465,7 +453,7 @@ class UKFEstimator(Estimator):
         """Braking force of a sliding (locked) tug tyre [N]: F_n·(g(v) + σ2·v), λ = 1."""
         muc, dmu, ivs, psi, s2 = self._tug_tire
         v = v if v > 0.0 else 0.0
-        return F_n * (scale * (muc + dmu * math.exp(-((v * ivs) ** psi))) + s2 * v)
+        return F_n * (stribeck_g(v, scale, muc, dmu, ivs, psi, 0.0, False) + s2 * v)
 
     def _tug_force(self, Tb: float, om: float, om_prev: float, F_n: float, v1: float,
                    scale: float) -> tuple[float, float]:

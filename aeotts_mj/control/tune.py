@@ -96,6 +96,7 @@ from scipy.optimize import brentq
 from aeotts_mj.control import controllers as control
 from aeotts_mj.laws import tire as tire_mod
 from aeotts_mj.laws.brakes import HydraulicBrake
+from aeotts_mj.laws.lugre import bristle_beta, bristle_update, stribeck_g
 from aeotts_mj.control.controllers import slip_filter_alpha
 from aeotts_mj.core.params import ParamError, Params
 from aeotts_mj.core.result import write_atomic
@@ -281,8 +282,8 @@ def rig_period(rig: Rig, tp, W: float, z: float, cap: float) -> tuple[float, flo
     D = s1 + s2
     for _ in range(rig.substeps):
         v_r = R * W - v
-        g = sc * (mu_c + dmu * math.exp(-((abs(v_r) * inv_vs) ** psi)))
-        beta = s0 * abs(v_r) / g + kappa * abs(R * W)
+        g = stribeck_g(v_r, sc, mu_c, dmu, inv_vs, psi, 0.0, False)
+        beta = bristle_beta(v_r, R * W, g, s0, kappa)
         c0 = (s0 - s1 * beta) * z - D * v
         tau_s = -Jdt * W + R * Fn * c0
         if -cap <= tau_s <= cap:
@@ -291,13 +292,8 @@ def rig_period(rig: Rig, tp, W: float, z: float, cap: float) -> tuple[float, flo
             tau_b = cap if tau_s > cap else -cap
             W_new = (Jdt * W - R * Fn * c0 + tau_b) / (Jdt + R * R * Fn * D)
         v_r = R * W_new - v
-        g = sc * (mu_c + dmu * math.exp(-((abs(v_r) * inv_vs) ** psi)))
-        b2 = s0 * abs(v_r) / g + kappa * abs(R * W_new)
-        if b2 * dt > 1e-12:
-            zss = v_r / b2
-            z = zss + (z - zss) * math.exp(-b2 * dt)
-        else:
-            z = z + v_r * dt
+        g = stribeck_g(v_r, sc, mu_c, dmu, inv_vs, psi, 0.0, False)
+        z = bristle_update(z, v_r, bristle_beta(v_r, R * W_new, g, s0, kappa), dt)
         W = W_new
     return W, z
 

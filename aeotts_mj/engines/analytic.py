@@ -149,7 +149,8 @@ from typing import Any, Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from aeotts_mj.laws import terrain, tire as tire_mod
+from aeotts_mj.laws import lugre, terrain, tire as tire_mod
+from aeotts_mj.laws.lugre import bristle_beta, friction, stribeck_g
 from aeotts_mj.control import tune
 from aeotts_mj.laws.brakes import AntiSkid, HydraulicBrake
 from aeotts_mj.control.interface import Measurements, Oracle
@@ -182,9 +183,6 @@ target slip steps at a control-period boundary; a first-order servo lags each su
 by 1/rate, which lowers the mean slip by Δλ/(rate·period). At 1e3 1/s that cost 0.06 % of
 the braking distance against MuJoCo's dt → 0 limit; at 1e4 1/s it is below 0.01 %
 (measured), at 15 % more solver work."""
-
-G_FLOOR = 1e-12
-"""Floor of g(v_r) in the bristle rate (as ``tire.G_FLOOR``)."""
 
 DEFAULT_METHOD = "LSODA"
 """``solve_ivp`` method. Measured on a 3.2 s standard stop (2 cores): LSODA 1.0 s,
@@ -331,9 +329,7 @@ class AnalyticModel:
         # world x of the aircraft's fuselage CG at x2 = 0
         self.x_fus0 = -self.l2 - self.l4
         # tyre friction constants per wheel: (s0, s1, s2, mu_c, dmu, 1/vs, psi, kappa)
-        self.tire_c = tuple(
-            (tp.sigma0, tp.sigma1, tp.sigma2, tp.mu_c, tp.mu_s - tp.mu_c, 1.0 / tp.v_s, tp.psi, tp.kappa)
-            for tp in (params.tug_tire, params.tug_tire, params.main_tire))
+        self.tire_c = tuple(lugre.constants(tp) for tp in (params.tug_tire, params.tug_tire, params.main_tire))
         self.v_eps = params.tug_tire.v_eps
         # road
         if profile is None:
@@ -532,12 +528,8 @@ class AnalyticModel:
             R = self.R1
             s0, s1, s2, mu_c, dmu, ivs, psi, kap = self.tire_c[j]
             vr = R * om - vcx
-            g = inp.scales[j] * (mu_c + dmu * math.exp(-((abs(vr) * ivs) ** psi)))
-            if g < G_FLOOR:
-                g = G_FLOOR
-            beta = s0 * abs(vr) / g + kap * abs(R * om)
-            dz = vr - beta * zb
-            mu = s0 * zb + s1 * dz + s2 * vr
+            g = stribeck_g(vr, inp.scales[j], mu_c, dmu, ivs, psi, lugre.G_FLOOR, False)
+            mu, dz = friction(zb, vr, bristle_beta(vr, R * om, g, s0, kap), s0, s1, s2)
             W = om - w1
             cap = inp.caps[j]
             u = W / STICK_RATE
@@ -559,12 +551,8 @@ class AnalyticModel:
             Fn3 = 0.0
         s0, s1, s2, mu_c, dmu, ivs, psi, kap = self.tire_c[2]
         vr3 = self.R2 * om5 - vx2
-        g = inp.scales[2] * (mu_c + dmu * math.exp(-((abs(vr3) * ivs) ** psi)))
-        if g < G_FLOOR:
-            g = G_FLOOR
-        beta = s0 * abs(vr3) / g + kap * abs(self.R2 * om5)
-        dz3 = vr3 - beta * zb3
-        mu3 = s0 * zb3 + s1 * dz3 + s2 * vr3
+        g = stribeck_g(vr3, inp.scales[2], mu_c, dmu, ivs, psi, lugre.G_FLOOR, False)
+        mu3, dz3 = friction(zb3, vr3, bristle_beta(vr3, self.R2 * om5, g, s0, kap), s0, s1, s2)
         # ---- PUHS
         sx, sz = self.seat
         rsx, rsz = cs * sx + sn * sz, -sn * sx + cs * sz

@@ -59,6 +59,7 @@ import numpy as np
 
 from aeotts_mj.engines import callbacks
 from aeotts_mj.laws import puhs as puhs_law
+from aeotts_mj.laws.lugre import bristle_beta, bristle_update, stribeck_g
 from aeotts_mj.engines.model import AeottsModel, ModelError
 from aeotts_mj.core.names import WHEELS
 from aeotts_mj.laws.statics import rigid_start
@@ -186,10 +187,10 @@ class Plant:
         self.F_GF = 0.0
         self.contact = (0.0, 0.0, 0.0)
         # The hot path's per-wheel constants as tuples (no dict lookups per step).
-        # J/dt and D = σ1 + σ2 precomputed; psi = 0.5 (Table 2) takes math.sqrt instead of a power.
+        # J/dt and D = σ1 + σ2 precomputed.
         self._fast = [(w, c["body"], c["on_carrier"], c["dx"], c["dz"], c["dp"], c["hinge"], c["R"], c["J"] / self.dt,
                        c["r0"], c["k"], c["c"], c["s0"], c["s1"], c["s1"] + c["s2"], c["mu_c"], c["dmu"], c["inv_vs"],
-                       c["psi"], c["psi"] == 0.5, c["kappa"]) + wr
+                       c["psi"], c["kappa"]) + wr
                       for w, c, wr in zip(self.wheels, self.wheel_cfg, self.wheel_roads)]
         self._nv = m.nv
 
@@ -229,9 +230,8 @@ class Plant:
         ox, _, oz = xpos[self.b_tug]
         afx, _, afz = xpos[self.b_ac]
         w1 = qvel[tp]
-        exp, sqrt = math.exp, math.sqrt
         x0r, inv_dx, n_last = self.x0, self.inv_dx, self.n_road - 1
-        for w, body, on_carrier, dxv, dzv, dpv, hinge, R, Jdt, r0, k, c, s0, s1, D, muc, dmu, ivs, psi, root, kap, \
+        for w, body, on_carrier, dxv, dzv, dpv, hinge, R, Jdt, r0, k, c, s0, s1, D, muc, dmu, ivs, psi, kap, \
                 road, slope in self._fast:
             px, _, pz = xpos[body]
             if on_carrier:
@@ -270,9 +270,8 @@ class Plant:
             W = qvel[hinge]
             v_r = R * (W + pitch_rate) - vx
             scale = w.scale
-            e = exp(-sqrt(abs(v_r) * ivs)) if root else exp(-((abs(v_r) * ivs) ** psi))
-            g = scale * (muc + dmu * e) + G_FLOOR
-            beta = s0 * abs(v_r) / g + kap * abs(R * (W + pitch_rate))
+            g = stribeck_g(v_r, scale, muc, dmu, ivs, psi, 0.0) + G_FLOOR
+            beta = bristle_beta(v_r, R * (W + pitch_rate), g, s0, kap)
             z = w.z
             A = (s0 - s1 * beta) * z
             c0 = A + D * (R * pitch_rate - vx_end)    # μ at W' = 0
@@ -295,14 +294,8 @@ class Plant:
             v_r_new = R * omega - vx_end
             Fx = Fn * (c0 + D * R * W_new)
             # bristle state after this step (exact exponential at frozen slip velocity)
-            e = exp(-sqrt(abs(v_r_new) * ivs)) if root else exp(-((abs(v_r_new) * ivs) ** psi))
-            g2 = scale * (muc + dmu * e) + G_FLOOR
-            b2 = s0 * abs(v_r_new) / g2 + kap * abs(R * omega)
-            if b2 * dt > 1e-12:
-                zss = v_r_new / b2
-                w.z_next = zss + (z - zss) * exp(-b2 * dt)
-            else:
-                w.z_next = z + v_r_new * dt
+            g2 = stribeck_g(v_r_new, scale, muc, dmu, ivs, psi, 0.0) + G_FLOOR
+            w.z_next = bristle_update(z, v_r_new, bristle_beta(v_r_new, R * omega, g2, s0, kap), dt)
             w.F_n, w.F_x, w.v_r, w.tau_b = Fn, Fx, v_r_new, tau_b
             w.v, w.omega = vx, W + pitch_rate       # the state now, as a sensor sees it
             # generalized forces: F_x at the rolling radius below the centre, F_n at the centre

@@ -131,6 +131,7 @@ from typing import Literal
 import numpy as np
 
 from aeotts_mj.core.params import TireParams, WetParams
+from aeotts_mj.laws import lugre
 
 __all__ = [
     "stribeck", "slip_ratio", "slip_kinematics", "bristle_beta", "bristle_rate", "lumped_mu",
@@ -144,9 +145,8 @@ Model = Literal["lumped", "distributed"]
 MODELS = ("lumped", "distributed")
 
 # ----------------------------------------------------------------- constants
-G_FLOOR = 1e-12
-"""Floor of g(v_r) inside divisions [-]: a fully hydroplaning tyre (scale = 0) keeps a
-finite bristle rate; the friction it leaves is below 1e-12 (numerical, not physical)."""
+G_FLOOR = lugre.G_FLOOR
+"""Floor of g(v_r) inside divisions [-]: the kernel's (``lugre.G_FLOOR``, documented there)."""
 
 KNOT = 1852.0 / 3600.0
 """One knot in m/s (exact by definition)."""
