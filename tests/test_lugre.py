@@ -18,6 +18,7 @@ from scipy.integrate import quad
 from aeotts_mj.core.params import Params
 from aeotts_mj.laws import lugre as L
 from aeotts_mj.laws import tire as T
+from aeotts_mj.loop.simulation import Simulation
 
 P = Params()
 TIRES = {"tug": P.tug_tire, "main": P.main_tire}
@@ -106,3 +107,30 @@ def test_bristle_update_linear_limit():
     assert L.bristle_update(1e-4, 1e-12, 1e-10, DT) == 1e-4 + 1e-12 * DT
     zT, zbar = L.bristle_update_mean(1e-4, 1e-12, 0.0, 0.01)
     assert (zT, zbar) == (1e-4 + 1e-12 * 0.01, 1e-4 + 0.5e-12 * 0.01)
+
+
+# ================================================================ the unified floor
+# The metrics of the standard opt-fuzzy case (MuJoCo, seed 1, full stop) on the commit
+# before the floor was unified (main f8db943: the plant added 1e-9 to g, the analytic
+# model and the estimator took max(g, 1e-12), the rig had no floor), printed by
+# `aeotts run --json` at full precision.
+BEFORE_UNIFIED_FLOOR = {"peak_nlg_force_N": 3669.2882722401323, "rms_nlg_force_N": 1281.2877185480506,
+                        "braking_distance_m": 16.638226897824914, "stop_time_s": 2.3899999999997923}
+FLOOR_CHANGE_REL = 1e-7
+"""Largest relative change of those metrics the unified floor may cause. Dropping the
+plant's +1e-9 on g ≈ 0.8 changes β and the force by ≈ 1.3e-9 relative; the closed loop
+(estimator, fuzzy surface, slip loops) amplified it to 3.0e-9 on the peak, 5.9e-10 on the
+RMS and 2.3e-10 on the distance here (wet: 1.3e-8 on the peak), so 1e-7 keeps a margin of
+7 over the worst measured case while any change of the law itself (a different floor
+rule on a real surface, a mistyped coefficient) moves them by 1e-4 or more."""
+
+
+@pytest.mark.slow
+def test_unified_floor_changes_the_standard_case_below_tolerance():
+    r = Simulation(P, "standard", "opt-fuzzy", seed=1).run()
+    m = r.metrics()
+    for key in ("peak_nlg_force_N", "rms_nlg_force_N", "braking_distance_m"):
+        assert m[key] == pytest.approx(BEFORE_UNIFIED_FLOOR[key], rel=FLOOR_CHANGE_REL), key
+    # the stop is detected on the control-period grid: unchanged exactly (a 1e-9 change
+    # in speed cannot move it across a 10 ms period boundary here)
+    assert m["stop_time_s"] == BEFORE_UNIFIED_FLOOR["stop_time_s"]

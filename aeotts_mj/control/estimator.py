@@ -442,8 +442,8 @@ class UKFEstimator(Estimator):
         out = []
         for v2 in v2s:
             vr = wR - (v2 - shift)
-            g = stribeck_g(vr, sc, muc, dmu, ivs, psi, 1e-12)
-            zT, zbar = bristle_update_mean(z0, vr, bristle_beta(vr, wR, g, s0, kap), T, 1e-9)
+            g = stribeck_g(vr, sc, muc, dmu, ivs, psi)
+            zT, zbar = bristle_update_mean(z0, vr, bristle_beta(vr, wR, g, s0, kap), T)
             out.append(m_N3 * (s0 * zbar + s1 * (zT - z0) / T + s2 * vr))
             if ends is not None:
                 ends.append(zT)
@@ -453,7 +453,7 @@ class UKFEstimator(Estimator):
         """Braking force of a sliding (locked) tug tyre [N]: F_n·(g(v) + σ2·v), λ = 1."""
         muc, dmu, ivs, psi, s2 = self._tug_tire
         v = v if v > 0.0 else 0.0
-        return F_n * (stribeck_g(v, scale, muc, dmu, ivs, psi, 0.0, False) + s2 * v)
+        return F_n * (stribeck_g(v, scale, muc, dmu, ivs, psi) + s2 * v)
 
     def _tug_force(self, Tb: float, om: float, om_prev: float, F_n: float, v1: float,
                    scale: float) -> tuple[float, float]:

@@ -282,7 +282,7 @@ def rig_period(rig: Rig, tp, W: float, z: float, cap: float) -> tuple[float, flo
     D = s1 + s2
     for _ in range(rig.substeps):
         v_r = R * W - v
-        g = stribeck_g(v_r, sc, mu_c, dmu, inv_vs, psi, 0.0, False)
+        g = stribeck_g(v_r, sc, mu_c, dmu, inv_vs, psi)
         beta = bristle_beta(v_r, R * W, g, s0, kappa)
         c0 = (s0 - s1 * beta) * z - D * v
         tau_s = -Jdt * W + R * Fn * c0
@@ -292,7 +292,7 @@ def rig_period(rig: Rig, tp, W: float, z: float, cap: float) -> tuple[float, flo
             tau_b = cap if tau_s > cap else -cap
             W_new = (Jdt * W - R * Fn * c0 + tau_b) / (Jdt + R * R * Fn * D)
         v_r = R * W_new - v
-        g = stribeck_g(v_r, sc, mu_c, dmu, inv_vs, psi, 0.0, False)
+        g = stribeck_g(v_r, sc, mu_c, dmu, inv_vs, psi)
         z = bristle_update(z, v_r, bristle_beta(v_r, R * W_new, g, s0, kappa), dt)
         W = W_new
     return W, z

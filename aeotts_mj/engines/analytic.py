@@ -528,7 +528,7 @@ class AnalyticModel:
             R = self.R1
             s0, s1, s2, mu_c, dmu, ivs, psi, kap = self.tire_c[j]
             vr = R * om - vcx
-            g = stribeck_g(vr, inp.scales[j], mu_c, dmu, ivs, psi, lugre.G_FLOOR, False)
+            g = stribeck_g(vr, inp.scales[j], mu_c, dmu, ivs, psi)
             mu, dz = friction(zb, vr, bristle_beta(vr, R * om, g, s0, kap), s0, s1, s2)
             W = om - w1
             cap = inp.caps[j]
@@ -551,7 +551,7 @@ class AnalyticModel:
             Fn3 = 0.0
         s0, s1, s2, mu_c, dmu, ivs, psi, kap = self.tire_c[2]
         vr3 = self.R2 * om5 - vx2
-        g = stribeck_g(vr3, inp.scales[2], mu_c, dmu, ivs, psi, lugre.G_FLOOR, False)
+        g = stribeck_g(vr3, inp.scales[2], mu_c, dmu, ivs, psi)
         mu3, dz3 = friction(zb3, vr3, bristle_beta(vr3, self.R2 * om5, g, s0, kap), s0, s1, s2)
         # ---- PUHS
         sx, sz = self.seat

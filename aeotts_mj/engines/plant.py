@@ -65,11 +65,6 @@ from aeotts_mj.core.names import WHEELS
 from aeotts_mj.laws.statics import rigid_start
 
 
-G_FLOOR = 1e-9
-"""Added to the Stribeck coefficient g(v_r) before dividing by it: keeps β finite when a
-wet surface has no friction left (at or above the hydroplaning speed, scale = 0)."""
-
-
 class OffRunway(ModelError):
     """A wheel stands off the heightfield at the start: the runway does not cover the
     train (a bad input, exit 2; a wheel that leaves it during the run is a failed
@@ -270,7 +265,7 @@ class Plant:
             W = qvel[hinge]
             v_r = R * (W + pitch_rate) - vx
             scale = w.scale
-            g = stribeck_g(v_r, scale, muc, dmu, ivs, psi, 0.0) + G_FLOOR
+            g = stribeck_g(v_r, scale, muc, dmu, ivs, psi)
             beta = bristle_beta(v_r, R * (W + pitch_rate), g, s0, kap)
             z = w.z
             A = (s0 - s1 * beta) * z
@@ -294,7 +289,7 @@ class Plant:
             v_r_new = R * omega - vx_end
             Fx = Fn * (c0 + D * R * W_new)
             # bristle state after this step (exact exponential at frozen slip velocity)
-            g2 = stribeck_g(v_r_new, scale, muc, dmu, ivs, psi, 0.0) + G_FLOOR
+            g2 = stribeck_g(v_r_new, scale, muc, dmu, ivs, psi)
             w.z_next = bristle_update(z, v_r_new, bristle_beta(v_r_new, R * omega, g2, s0, kap), dt)
             w.F_n, w.F_x, w.v_r, w.tau_b = Fn, Fx, v_r_new, tau_b
             w.v, w.omega = vx, W + pitch_rate       # the state now, as a sensor sees it

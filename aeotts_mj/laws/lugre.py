@@ -43,12 +43,19 @@ On any surface with friction g ≥ scale·μc > 0 (≥ 0.4·scale with Table 2's
 the floor is inert; it guards only scale = 0 (a wet runway at or above the hydroplaning
 speed, ``tire.surface_scale``), where β would be infinite. 1e-12 is far below any
 physical friction level and far above the smallest normal double, so β stays finite
-(σ0·|v_r|/1e-12) and the friction left, σ0·z ≤ g, is below 1e-12 of the load."""
+(σ0·|v_r|/1e-12) and the friction left, σ0·z ≤ g, is below 1e-12 of the load. The
+floor is a max, not an offset: the plant used to add 1e-9 to g everywhere (a 1e-9
+relative shift of the law on every surface), the tuning rig had none (a division by
+zero at scale = 0), the estimator and the analytic model took max(g, 1e-12); this is
+the one rule now."""
 
 BRISTLE_LINEAR_BELOW = 1e-12
 """Below this value of β·dt [-] the bristle update takes its limit z + v_r·dt instead
 of the exponential form (which would divide by β ≈ 0): the two differ by
-O((β·dt)²) relative, below 1e-24."""
+O((β·dt)²) relative, below 1e-24. β·dt reaches it only at v_r ≈ ω·R ≈ 0 (β ≥ κ·|ω·R|,
+0.15 1/s for the main tyre's κ = 2.95 1/m at the stop speed of 0.05 m/s, so β·dt ≥ 1.5e-4
+in every run). One value for
+every caller (the estimator used 1e-9 before; nothing it computes reaches either)."""
 
 
 def constants(tire: TireParams) -> tuple[float, float, float, float, float, float, float, float]:
@@ -58,11 +65,10 @@ def constants(tire: TireParams) -> tuple[float, float, float, float, float, floa
             float(tire.mu_s - tire.mu_c), 1.0 / tire.v_s, float(tire.psi), float(tire.kappa))
 
 
-def stribeck_g(v_r: float, scale: float, mu_c: float, dmu: float, inv_vs: float, psi: float,
-               floor: float = G_FLOOR, sqrt_half: bool = True) -> float:
+def stribeck_g(v_r: float, scale: float, mu_c: float, dmu: float, inv_vs: float, psi: float) -> float:
     r"""Stribeck friction level g(v_r) [-], floored.
 
-    .. math:: g = \max\big(s\,(\mu_c + \Delta\mu\,e^{-(|v_r|/v_s)^{\psi}}),\ g_{floor}\big)
+    .. math:: g = \max\big(s\,(\mu_c + \Delta\mu\,e^{-(|v_r|/v_s)^{\psi}}),\ g_{floor}\big), \qquad g_{floor} = \mathtt{G\_FLOOR}
 
     Parameters
     ----------
@@ -75,22 +81,19 @@ def stribeck_g(v_r: float, scale: float, mu_c: float, dmu: float, inv_vs: float,
     inv_vs : float
         1/vs, the inverse Stribeck velocity [s/m].
     psi : float
-        Stribeck exponent ψ [-]; ψ = 0.5 (Table 2) takes ``math.sqrt`` instead of a power.
-    floor : float, optional
-        g_floor [-], default :data:`G_FLOOR`.
-    sqrt_half : bool, optional
-        Use ``math.sqrt`` for ψ = 0.5 (default); False uses the power (they differ by one
-        rounding in about one case in a thousand).
+        Stribeck exponent ψ [-]. Always the power, also at ψ = 0.5 (Table 2): ``math.sqrt``
+        would differ from ``x ** 0.5`` by one rounding in about one case in a thousand, and
+        the analytic model's adaptive solver turns such roundings into changes of 4e-5 of
+        a wet run's RMS NLG force (measured), so every caller takes the same arithmetic.
 
     Returns
     -------
     float
-        g ≥ floor.
+        g ≥ :data:`G_FLOOR`.
     """
     x = abs(v_r) * inv_vs
-    e = math.exp(-math.sqrt(x)) if (sqrt_half and psi == 0.5) else math.exp(-(x ** psi))
-    g = scale * (mu_c + dmu * e)
-    return g if g > floor else floor
+    g = scale * (mu_c + dmu * math.exp(-(x ** psi)))
+    return g if g > G_FLOOR else G_FLOOR
 
 
 def bristle_beta(v_r: float, omega_R: float, g: float, sigma0: float, kappa: float) -> float:
@@ -112,13 +115,12 @@ def bristle_beta(v_r: float, omega_R: float, g: float, sigma0: float, kappa: flo
     return sigma0 * abs(v_r) / g + kappa * abs(omega_R)
 
 
-def bristle_update(z: float, v_r: float, beta: float, dt: float,
-                   linear_below: float = BRISTLE_LINEAR_BELOW) -> float:
+def bristle_update(z: float, v_r: float, beta: float, dt: float) -> float:
     r"""Bristle deflection after a step dt at frozen v_r and β [m] (exact).
 
     .. math:: z_{ss} = v_r/\beta, \qquad z(t+dt) = z_{ss} + (z - z_{ss})\,e^{-\beta\,dt}
 
-    and z + v_r·dt when β·dt ≤ ``linear_below`` (the limit β → 0). The new z lies between
+    and z + v_r·dt when β·dt ≤ :data:`BRISTLE_LINEAR_BELOW` (the limit β → 0). The new z lies between
     z and z_ss: stable at any dt.
 
     Parameters
@@ -131,28 +133,25 @@ def bristle_update(z: float, v_r: float, beta: float, dt: float,
         β from :func:`bristle_beta` [1/s].
     dt : float
         Step [s].
-    linear_below : float, optional
-        Threshold of β·dt for the linear limit [-], default :data:`BRISTLE_LINEAR_BELOW`.
     """
     x = beta * dt
-    if x > linear_below:
+    if x > BRISTLE_LINEAR_BELOW:
         zss = v_r / beta
         return zss + (z - zss) * math.exp(-x)
     return z + v_r * dt
 
 
-def bristle_update_mean(z: float, v_r: float, beta: float, dt: float,
-                        linear_below: float = BRISTLE_LINEAR_BELOW) -> tuple[float, float]:
+def bristle_update_mean(z: float, v_r: float, beta: float, dt: float) -> tuple[float, float]:
     r"""(z(t + dt), the mean of z over the step) [m], exact at frozen v_r and β.
 
     .. math:: z(t+dt) = z_{ss} + (z - z_{ss})\,e^{-x}, \qquad
               \bar z = z_{ss} + (z - z_{ss})\,\frac{1 - e^{-x}}{x}, \qquad x = \beta\,dt
 
-    and (z + v_r·dt, z + v_r·dt/2) when x ≤ ``linear_below``. Arguments as
+    and (z + v_r·dt, z + v_r·dt/2) when x ≤ :data:`BRISTLE_LINEAR_BELOW`. Arguments as
     :func:`bristle_update`.
     """
     x = beta * dt
-    if x > linear_below:
+    if x > BRISTLE_LINEAR_BELOW:
         zss = v_r / beta
         return zss + (z - zss) * math.exp(-x), zss + (z - zss) * (-math.expm1(-x) / x)
     return z + v_r * dt, z + 0.5 * v_r * dt
