@@ -21,7 +21,8 @@ from aeotts_mj.core.params import CONTROLLERS
 from aeotts_mj.loop.simulation import STAGES
 
 TOP = {"cpu_count", "timestep_s", "control_substeps", "bare_step_us", "closed_loop", "components", "analytic",
-       "targets"}
+       "targets", "kernel", "compile_s"}
+TARGETS = {"opt_fuzzy_realtime_factor_at_least_20", "opt_fuzzy_ratio_to_bare_step_at_most_5"}
 LOOP = {"wall_time_s", "sim_time_s", "realtime_factor", "per_physics_step_us", "stage_per_physics_step_us",
         "ratio_to_bare_step"}
 COMPONENTS = {"plant_passive_us", "fuzzy_surface_call_us", "estimator_step_us", "controller_step_us",
@@ -58,14 +59,17 @@ def test_documented_keys(bench_run, paper):
         assert tuple(res["stage_per_physics_step_us"]) == STAGES, k
     assert set(out["components"]) == COMPONENTS
     assert out["analytic"] and all("time" in k for k in out["analytic"])
-    assert set(out["targets"]) == {"opt_fuzzy_realtime_factor_at_least_20"}
+    assert set(out["targets"]) == TARGETS
+    assert out["kernel"] in ("python", "compiled")
     assert out["timestep_s"] == paper.sim.timestep and out["control_substeps"] == paper.sim.control_substeps
 
 
 def test_figures_are_positive_finite(bench_run):
     out, _ = bench_run
-    _positive_finite({k: v for k, v in out.items() if k != "targets"})
-    assert isinstance(out["targets"]["opt_fuzzy_realtime_factor_at_least_20"], bool)
+    _positive_finite({k: v for k, v in out.items() if k not in ("targets", "kernel", "compile_s")})
+    assert all(isinstance(out["targets"][k], bool) for k in TARGETS)
+    # compile_s: the first use's cost, positive when the compiled kernel ran, 0 otherwise
+    assert (out["compile_s"] > 0.0) if out["kernel"] == "compiled" else (out["compile_s"] == 0.0)
 
 
 def test_closed_loop_identities(bench_run, paper):
@@ -83,6 +87,8 @@ def test_closed_loop_identities(bench_run, paper):
         assert paper.sim.brake_onset < res["sim_time_s"] < paper.sim.max_duration, k
     target = out["targets"]["opt_fuzzy_realtime_factor_at_least_20"]
     assert target == (out["closed_loop"]["opt-fuzzy"]["realtime_factor"] >= 20.0)
+    target = out["targets"]["opt_fuzzy_ratio_to_bare_step_at_most_5"]
+    assert target == (out["closed_loop"]["opt-fuzzy"]["ratio_to_bare_step"] <= 5.0)
 
 
 def test_recording_is_compared_with_the_run_it_records(bench_run, paper):

@@ -3,6 +3,11 @@
 All figures come from the same process, one after the other, so that their ratios are
 meaningful on a noisy machine:
 
+* ``kernel``: the force-law implementation that ran (``python`` or ``compiled``,
+  ``plant_jit.choice``: ``$AEOTTS_KERNEL``, compiled by default) and ``compile_s``, the
+  wall time of its first use in this process (numba's import, the compilation or the
+  load of the cached machine code, the self-check; 0 for ``python``), measured before
+  and kept out of every loop figure;
 * ``bare_step_us``: ``mj_step`` of the compiled model with no Python in the loop
   (``mujoco.mj_step(m, d, nstep=N)``, callbacks removed): the limit.
 * per controller, the standard case end to end (the fastest of :data:`LOOP_REPEAT` identical
@@ -28,7 +33,7 @@ from pathlib import Path
 
 import mujoco
 
-from aeotts_mj.engines import callbacks
+from aeotts_mj.engines import callbacks, plant_jit
 from aeotts_mj.control import fuzzy
 from aeotts_mj.apps import record
 from aeotts_mj.laws import terrain
@@ -132,6 +137,9 @@ def run(params: Params | None = None, include_reproduce: bool = True, log=None) 
     log = log or (lambda msg: print(msg, file=sys.stderr))
     out: dict = {"cpu_count": os.cpu_count(), "timestep_s": params.sim.timestep,
                  "control_substeps": params.sim.control_substeps}
+    log("bench: force-law kernel")
+    out["kernel"] = plant_jit.choice()
+    out["compile_s"] = plant_jit.compile_seconds() if out["kernel"] == "compiled" else 0.0
     log("bench: bare mj_step")
     out["bare_step_us"] = 1e6 * bare_step(params)
     out["closed_loop"] = {}
@@ -151,5 +159,6 @@ def run(params: Params | None = None, include_reproduce: bool = True, log=None) 
         log("bench: aeotts reproduce")
         out["reproduce_wall_time_s"] = reproduce_time(params)
     of = out["closed_loop"]["opt-fuzzy"]
-    out["targets"] = {"opt_fuzzy_realtime_factor_at_least_20": of["realtime_factor"] >= 20.0}
+    out["targets"] = {"opt_fuzzy_realtime_factor_at_least_20": of["realtime_factor"] >= 20.0,
+                      "opt_fuzzy_ratio_to_bare_step_at_most_5": of["ratio_to_bare_step"] <= 5.0}
     return out

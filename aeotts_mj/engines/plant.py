@@ -57,7 +57,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from aeotts_mj.engines import callbacks
+from aeotts_mj.engines import callbacks, plant_jit
 from aeotts_mj.laws import puhs as puhs_law
 from aeotts_mj.laws.lugre import bristle_beta, bristle_update, stribeck_g
 from aeotts_mj.engines.model import AeottsModel, ModelError
@@ -121,9 +121,22 @@ class WheelState:
 
 
 class Plant:
-    """Force laws and their state for one compiled model (one simulation)."""
+    """Force laws and their state for one compiled model (one simulation).
 
-    def __init__(self, am: AeottsModel):
+    ``Plant(am)`` returns a :class:`CompiledPlant` (the same laws compiled with numba,
+    ``plant_jit.py``) unless ``kernel="python"``, ``$AEOTTS_KERNEL=python``, or the
+    compiled code is unavailable (:func:`plant_jit.choice`); ``kernel`` names the one
+    that runs. This class's :meth:`passive` is the pure-Python reference.
+    """
+
+    kernel = "python"
+
+    def __new__(cls, am: AeottsModel, kernel: str | None = None):
+        if cls is Plant and plant_jit.choice(kernel) == "compiled":
+            cls = CompiledPlant
+        return super().__new__(cls)
+
+    def __init__(self, am: AeottsModel, kernel: str | None = None):
         self.am = am
         p = am.params
         h = am.handles
@@ -488,3 +501,132 @@ class Plant:
             w.T_cap = cap
             w.scale = s
             w.servo_slip = lam
+
+
+class _ArrayWheel:
+    """A :class:`WheelState` whose fields are one row of :class:`CompiledPlant`'s state
+    array (read and written as plain floats)."""
+
+    __slots__ = ("_st", "_n")
+
+    def __init__(self, st: np.ndarray, n: int):
+        self._st, self._n = st, n
+
+
+def _wheel_field(col: int) -> property:
+    def get(self) -> float:
+        return float(self._st[self._n, col])
+
+    def put(self, value: float) -> None:
+        self._st[self._n, col] = value
+    return property(get, put)
+
+
+_STATE_COLUMNS = {"z": plant_jit.S_Z, "z_next": plant_jit.S_ZN, "F_n": plant_jit.S_FN, "F_x": plant_jit.S_FX,
+                  "v_r": plant_jit.S_VR, "v": plant_jit.S_V, "omega": plant_jit.S_OM, "tau_b": plant_jit.S_TAU,
+                  "T_cap": plant_jit.S_CAP, "scale": plant_jit.S_SCALE, "servo_slip": plant_jit.S_SERVO}
+"""WheelState's fields and their columns in the compiled plant's state array."""
+for _name, _col in _STATE_COLUMNS.items():
+    setattr(_ArrayWheel, _name, _wheel_field(_col))
+
+
+def _out_field(col: int) -> property:
+    def get(self) -> float:
+        return float(self._out[col])
+
+    def put(self, value: float) -> None:
+        self._out[col] = value
+    return property(get, put)
+
+
+class CompiledPlant(Plant):
+    """:class:`Plant` with its passive callback, brake torques and bristle commit run by
+    numba-compiled code (``plant_jit.passive_arrays``, the same equations as
+    :meth:`Plant.passive`): one native call per physics step on views of ``MjData``
+    made once. The brake torques are written to ``d.ctrl`` in the passive stage, so
+    :attr:`control` is None (MuJoCo calls the passive forces before the control
+    callback and the actuation, so the torques act exactly when they did)."""
+
+    kernel = "compiled"
+    Ft = _out_field(plant_jit.O_FT)
+    F_GF = _out_field(plant_jit.O_FGF)
+
+    def __init__(self, am: AeottsModel, kernel: str | None = None):
+        J = plant_jit
+        self._out = np.zeros(J.O_N)
+        super().__init__(am)
+        self._fn_passive, self._fn_commit, _ = J.kernel()
+        st = np.zeros((len(self.wheels), J.S_N))
+        for n, w in enumerate(self.wheels):
+            for name, col in _STATE_COLUMNS.items():
+                st[n, col] = getattr(w, name)
+        self._st = st
+        self.wheels = [_ArrayWheel(st, n) for n in range(len(st))]
+        wf = np.zeros((len(st), J.W_N))
+        wi = np.zeros((len(st), J.I_N), dtype=np.int64)
+        for n, (c, wr) in enumerate(zip(self.wheel_cfg, self.wheel_roads)):
+            wf[n, [J.W_R, J.W_JDT, J.W_R0, J.W_K, J.W_C, J.W_S0, J.W_S1, J.W_D, J.W_MUC, J.W_DMU, J.W_IVS, J.W_PSI,
+                   J.W_KAP]] = (c["R"], c["J"] / self.dt, c["r0"], c["k"], c["c"], c["s0"], c["s1"], c["s1"] + c["s2"],
+                                c["mu_c"], c["dmu"], c["inv_vs"], c["psi"], c["kappa"])
+            wi[n, [J.I_BODY, J.I_CARRIER, J.I_DX, J.I_DZ, J.I_DP, J.I_HINGE, J.I_ROAD]] = (
+                c["body"], c["on_carrier"], c["dx"], c["dz"], c["dp"], c["hinge"], 0 if wr[0] is self.road else 1)
+        self._wf, self._wi = wf, wi
+        self._roads = np.array([self.road, [0.0] * self.n_road])
+        self._slopes = np.array([self.road_slope, [0.0] * self.n_road])
+        self._pi = np.array(self.d_tug + self.d_ac + (self.b_tug, self.b_ac, self.b_nlg, self.d_nlg), dtype=np.int64)
+        (n1, n2, n3), (p1, p2, p3) = self.normals, self.precomp
+        self._pf = np.array((self.dt, self.x0, self.inv_dx, self.k3, self.c3, *n1, *n2, *n3, p1, p2, p3, *self.seat),
+                            dtype=np.float64)
+        self._act = np.array(self.act, dtype=np.int64)
+        self._acc = np.zeros(self._nv)
+        self._d = None
+        self._views = None
+        self._tab = None
+        self.passive = self._passive
+        self.control = None
+
+    # the outputs of the last passive call, kept in self._out
+    @property
+    def contact(self) -> tuple[float, float, float]:
+        o = self._out
+        return float(o[plant_jit.O_C1]), float(o[plant_jit.O_C2]), float(o[plant_jit.O_C3])
+
+    @contact.setter
+    def contact(self, value) -> None:
+        self._out[[plant_jit.O_C1, plant_jit.O_C2, plant_jit.O_C3]] = value
+
+    @property
+    def off_runway(self) -> bool:
+        return bool(self._out[plant_jit.O_OFF])
+
+    @off_runway.setter
+    def off_runway(self, value: bool) -> None:
+        self._out[plant_jit.O_OFF] = 1.0 if value else 0.0
+
+    def _bind(self, d: mujoco.MjData) -> None:
+        """Views of ``d``'s arrays and the address table of the compiled call (once per MjData)."""
+        views = (d.qpos, d.qvel, d.qacc, d.xpos, d.qfrc_passive, d.ctrl)
+        self._tab = plant_jit.table(*views, self._act, self._wf, self._wi, self._st, self._roads, self._slopes,
+                                    self._pi, self._pf, self._out, self._acc)
+        self._views, self._d = views, d
+
+    def _passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """mjcb_passive, compiled: tyre and PUHS forces to ``d.qfrc_passive``, brake torques to ``d.ctrl``."""
+        if d is not self._d:
+            self._bind(d)
+        self._fn_passive(self._tab)
+
+    def wheels_omega(self) -> tuple[float, float, float]:
+        """Absolute spin rates of the three wheels after the last step [rad/s]."""
+        return tuple(self._st[:, plant_jit.S_OM].tolist())
+
+    def commit(self) -> None:
+        """Advance the bristle states to the end of the step just taken."""
+        self._fn_commit(self._st)
+
+    def set_inputs(self, caps, scales, servo_slips=(-1.0, -1.0, -1.0)) -> None:
+        """As :meth:`Plant.set_inputs`."""
+        st = self._st
+        st[:, plant_jit.S_CAP] = caps
+        st[:, plant_jit.S_SCALE] = scales
+        st[:, plant_jit.S_SERVO] = servo_slips
