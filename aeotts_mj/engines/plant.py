@@ -43,10 +43,14 @@ at their points of application, so they move the carrier and pitch the fuselage
 (the load transfer of a rigid airframe); their vertical parts act on the unsprung
 masses; the main tyre's spin torque −R·F_x acts on the main wheel.
 
-The bristle states are advanced with the exact exponential update of ``tire.py``
-in :meth:`Plant.commit`, once per physics step, after ``mj_step``: the callbacks
-themselves are pure functions of the MuJoCo state, so an extra ``mj_forward`` (for a
-readout) changes nothing.
+The bristle states are advanced with the exact exponential update of the LuGre kernel
+(``laws/lugre.py``) in :meth:`Plant.commit`, once per physics step, after ``mj_step``:
+the callbacks themselves are pure functions of the MuJoCo state, so an extra
+``mj_forward`` (for a readout) changes nothing.
+
+:class:`Plant` is the pure-Python reference; ``Plant(am)`` gives a :class:`CompiledPlant`
+(the same equations compiled with numba, ``plant_jit.py``) unless ``AEOTTS_KERNEL=python``
+or numba is unavailable (then one line on stderr says so).
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ equations (steady curves, peak, inverse) and its module docstring the derivation
 
 Plain Python floats and ``math`` only: the functions run in the physics callback, where
 numpy scalars would cost several times more, and the same source compiles unchanged
-with numba, which keeps this module as the reference.
+with numba (``engines/plant_jit.py``), which keeps this module as the reference.
 
 The law (paper §2.3, docs/model.md §10), with v_r = ω·R − v the slip velocity [m/s]::
 
