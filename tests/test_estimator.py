@@ -26,6 +26,8 @@ from aeotts_mj.core.result import force_extrema
 from aeotts_mj.laws.sensors import accel_noise_std
 from aeotts_mj.core.presets import preset
 
+needs_numba = pytest.mark.skipif(not E.compiled_filter_available(), reason="numba is not installed")
+
 PAPER_WORST_PCT = 2.7
 """The paper's worst estimator error at the force extrema (§4.1: 1.6, 1.2 and 2.7 %)."""
 
@@ -301,10 +303,11 @@ def test_120_s_tow_has_no_cholesky_failure_and_bounded_covariance(paper):
         assert np.max(np.abs(verr)) < 0.03, name
 
 
-def test_cholesky_failure_is_recovered_and_counted(paper):
+@pytest.mark.parametrize("compiled", [False, pytest.param(True, marks=needs_numba)])
+def test_cholesky_failure_is_recovered_and_counted(paper, compiled):
     statics = model.statics(paper)
     rows = synthetic_train(paper, statics, duration=0.5)
-    est = E.make_estimator(paper, 0.01, statics)
+    est = E.make_estimator(paper, 0.01, statics, compiled=compiled)
     args = lambda r: (r["t"], r["acc"], r["om"], r["loads"], (0.0, 0.0), (1.0, 1.0, 1.0), False)  # noqa: E731
     for r in rows[:20]:
         est.step(*args(r))
@@ -399,16 +402,21 @@ def _stock_filter(est):
     return ukf
 
 
-def test_batched_filter_equals_filterpy(none_runs, braked_run, paper):
-    """Replaying a run's inputs, the estimator with the batched sigma points and models gives
-    what filterpy's stock UKF with the per-point fx, hx gives: the same arithmetic in another
-    order, so round-off only (measured: 1e-13 relative)."""
+@pytest.mark.parametrize("compiled", [False, pytest.param(True, marks=needs_numba)])
+def test_batched_filter_equals_filterpy(none_runs, braked_run, paper, compiled):
+    """Replaying a run's inputs, the estimator with the batched sigma points and models
+    (filterpy's, batched, and the compiled kernel) gives what filterpy's stock UKF with the
+    per-point fx, hx gives: the same arithmetic in another order, so round-off only.
+    Measured, largest difference over both runs: batched 1e-13 relative; compiled 7e-8 N
+    of Ft at forces of 1e4-1e5 N (the sigma-point weights 10 and −96 amplify the
+    round-off of the sums a hundredfold), 3e-12 m/s of the speeds."""
     statics = model.statics(paper)
     for _, rec in (none_runs["class-c"], braked_run):
-        a = E.make_estimator(paper, 0.01, statics)
-        b = E.make_estimator(paper, 0.01, statics)
+        a = E.make_estimator(paper, 0.01, statics, compiled=compiled)
+        b = E.make_estimator(paper, 0.01, statics, compiled=False)
         b.ukf = _stock_filter(b)
-        assert type(a.ukf).update is not type(b.ukf).update
+        assert isinstance(a.ukf, E.CompiledUKF) == compiled
+        assert type(a.ukf).__dict__.get("update") is not type(b.ukf).update
         for args in rec.inputs:
             ea, eb = a.step(*args), b.step(*args)
             for f in ("Ft", "v1", "v2", "x1", "x2", "F3"):
@@ -507,3 +515,20 @@ def test_closed_form_inverse():
         E._inv2(np.array([[1.0, 2.0], [2.0, 4.0]]))
     with pytest.raises(np.linalg.LinAlgError):
         E._inv2(np.array([[np.nan, 0.0], [0.0, 1.0]]))
+
+
+def test_compiled_filter_falls_back_with_one_line_without_numba(paper, monkeypatch, capsys):
+    """No numba (an import that fails): one line on stderr, and filterpy's batched filter runs."""
+    from aeotts_mj.core.lazy import LazyModule
+    monkeypatch.setattr(E, "numba", LazyModule("aeotts_no_such_module_numba"))
+    monkeypatch.setattr(E, "_KERNEL", [None])
+    est = E.make_estimator(paper, 0.01, model.statics(paper), compiled=True)
+    E.make_estimator(paper, 0.01, model.statics(paper), compiled=True)   # said once only
+    assert not isinstance(est.ukf, E.CompiledUKF)
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "compiled UKF is not available" in err
+
+
+def test_kernel_switch_by_environment(paper, monkeypatch):
+    monkeypatch.setenv(E.KERNEL_ENV, "python")
+    assert not isinstance(E.make_estimator(paper, 0.01, model.statics(paper)).ukf, E.CompiledUKF)

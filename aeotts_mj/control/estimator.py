@@ -219,15 +219,20 @@ filterpy's sigma points, unscented transforms and update algebra are about 60 µ
 from __future__ import annotations
 
 import math
+import os
+import sys
 from dataclasses import replace
 
 import numpy as np
 
 from aeotts_mj.control.interface import Estimate, Estimator
+from aeotts_mj.core.lazy import LazyModule
 from aeotts_mj.core.params import ESTIMATOR_MIN_RATE, G, ParamError, Params, longitudinal_masses
 from aeotts_mj.laws.sensors import accel_delay as accel_delay_of, accel_noise_std
 
-__all__ = ["Estimate", "UKFEstimator", "make_estimator", "MIN_RATE"]
+__all__ = ["Estimate", "UKFEstimator", "make_estimator", "MIN_RATE", "compiled_filter_available"]
+
+numba = LazyModule("numba")
 
 # ------------------------------------------------------------------ constants
 # The tuning of the filter (process noise, model error, covariance matching, lock
@@ -287,7 +292,8 @@ class UKFEstimator(Estimator):
         Estimator steps run.
     """
 
-    def __init__(self, params: Params, period: float, statics, accel_delay: float | None = None):
+    def __init__(self, params: Params, period: float, statics, accel_delay: float | None = None,
+                 compiled: bool | None = None):
         ep = params.estimator
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
             raise ParamError(f"estimator: the control period must be a positive number of seconds, got {period!r}")
@@ -360,15 +366,26 @@ class UKFEstimator(Estimator):
         q_x = ep.position_process_std ** 2 * T
         self.Q = np.diag([self.Q_F_clamped, q_v, q_v, q_x, q_x])
         self.R = np.diag([self._var_a1, self.sa ** 2])
-        # filter
-        points_cls, ukf_cls = _filter_classes()
-        points = points_cls(5, alpha=ep.alpha, beta=ep.beta, kappa=ep.kappa, sqrt_method=_chol_upper)
-        ukf = ukf_cls(dim_x=5, dim_z=2, dt=T, hx=self.hx, fx=self.fx, points=points, sqrt_fn=_chol_upper)
-        ukf.fx_batch, ukf.hx_batch, ukf.inv = self.fx_batch, self.hx_batch, _inv2
+        # filter: the compiled one (numba) or filterpy's, batched (``compiled``, module docstring "Cost")
+        if compiled is None:
+            compiled = os.environ.get(KERNEL_ENV, "compiled") != "python"
+        if compiled and _compiled_kernel() is not None:
+            ukf = CompiledUKF(ep.alpha, ep.beta, ep.kappa, self)
+        else:
+            points_cls, ukf_cls = _filter_classes()
+            points = points_cls(5, alpha=ep.alpha, beta=ep.beta, kappa=ep.kappa, sqrt_method=_chol_upper)
+            ukf = ukf_cls(dim_x=5, dim_z=2, dt=T, hx=self.hx, fx=self.fx, points=points, sqrt_fn=_chol_upper)
+            ukf.fx_batch, ukf.hx_batch, ukf.inv = self.fx_batch, self.hx_batch, _inv2
         # the affine form of (5) and (6) for a batch of sigma points in one contact state
         self._A = np.eye(5)
         self._b = np.zeros(5)
         self._h = np.zeros(3)
+        # the coefficients of the compiled kernel (_KERNEL_INPUTS); the constant ones set here,
+        # λ + n as filterpy forms it (λ = α²·(n + κ) − n, then + n)
+        self._kc = np.zeros(len(_KERNEL_INPUTS))
+        self._kc[[0, 5, 6, 9, 10, 11, 12, 15, 16, 17, 18]] = (
+            (ep.alpha ** 2 * (5 + ep.kappa) - 5) + 5, self.m1, self.m2, self._s0, self._s1, self._s2, T,
+            self._muc, self._dmu, self._ivs, self._psi)
         v0 = params.sim.initial_speed
         ukf.x = np.array([0.0, v0, v0, 0.0, 0.0])
         ukf.P = P_FLOOR.copy()
@@ -519,6 +536,11 @@ class UKFEstimator(Estimator):
 
         ``tests/test_estimator.py`` checks it against ``fx``.
         """
+        A, b = self._process_map(dt)
+        return sigmas @ A.T + b
+
+    def _process_map(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(A, b) of ``fx_batch`` for a step of length dt [s] (filled in place, returned)."""
         K, w0 = self._clamp(0.0)
         a1, a2 = self.z1, self.z2
         da = a1 - a2
@@ -533,7 +555,7 @@ class UKFEstimator(Estimator):
         b[2] = a2 * dt
         b[3] = 0.5 * a1 * dt * dt
         b[4] = 0.5 * a2 * dt * dt
-        return sigmas @ A.T + b
+        return A, b
 
     def hx_batch(self, sigmas: np.ndarray) -> np.ndarray:
         """(6) for all sigma points at once: ``hx`` row by row.
@@ -544,19 +566,36 @@ class UKFEstimator(Estimator):
         for 11 points a Python loop is cheaper than a dozen small array operations.
         """
         rows = sigmas.tolist()
-        K, w0 = self._clamp(0.0)
-        da = self.z1 - self.z2
-        c1 = self._c1
-        hF = 1.0 - c1 * K * self._rz[0] * self.pitch_rate
-        hv = -c1 * K
-        h0 = -c1 * (K * w0 + self.C * da) + self._c2 * K * da + self.dbar
-        F3 = self._f3_many([r[2] for r in rows], c1 * self.z2)
+        hF, hv, h0 = self._measurement_map()
+        F3 = self._f3_many([r[2] for r in rows], self._c1 * self.z2)
         F12, m1, m2 = self.F12, self.m1, self.m2
         out = []
         for (Ft, v1, v2, _, _), f3 in zip(rows, F3):
             H = hF * Ft + hv * (v1 - v2) + h0
             out.append(((-H - F12) / m1, (H - f3) / m2))
         return np.array(out)
+
+    def _measurement_map(self) -> tuple[float, float, float]:
+        """(h_F [-], h_v [N·s/m], h_0 [N]) of ``hx_batch``: H̄ = h_F·Ft + h_v·(ẋ1 − ẋ2) + h_0."""
+        K, w0 = self._clamp(0.0)
+        da = self.z1 - self.z2
+        c1 = self._c1
+        hF = 1.0 - c1 * K * self._rz[0] * self.pitch_rate
+        hv = -c1 * K
+        h0 = -c1 * (K * w0 + self.C * da) + self._c2 * K * da + self.dbar
+        return hF, hv, h0
+
+    def _kernel_inputs(self) -> np.ndarray:
+        """The step's coefficient vector of :func:`_ukf_kernel` (``_KERNEL_INPUTS`` order),
+        filled in place: the process map, the measurement map and the tyre model (3)."""
+        self._process_map(self.T)
+        hF, hv, h0 = self._measurement_map()
+        wR = self.wR3
+        c = self._kc
+        c[1], c[2], c[3], c[4] = hF, hv, h0, self.F12
+        c[7], c[8], c[13], c[14] = self._c1 * self.z2, wR, self.zb, self.scale3
+        c[19], c[20] = self._kap * abs(wR), -self.N3
+        return c
 
     def step(self, t, accel, omega, normal_loads, tug_brake_torques, scales, braking) -> Estimate:
         """One control period: take its measurements and, every ``decimation`` calls, run the UKF.
@@ -683,6 +722,8 @@ class UKFEstimator(Estimator):
     def _filter(self, z: np.ndarray) -> bool:
         """predict + update; False on a Cholesky failure or a non-finite result."""
         ukf = self.ukf
+        if type(ukf) is CompiledUKF:
+            return ukf.filter(z)
         try:
             ukf.predict()
             ukf.update(z)
@@ -781,7 +822,8 @@ def _chol_upper(M: np.ndarray) -> np.ndarray:
     return np.linalg.cholesky(M).T
 
 
-def make_estimator(params: Params, period: float, statics, accel_delay: float | None = None) -> UKFEstimator:
+def make_estimator(params: Params, period: float, statics, accel_delay: float | None = None,
+                   compiled: bool | None = None) -> UKFEstimator:
     """The estimator of a run (``sim.Simulation``'s default ``estimator_factory``).
 
     Parameters
@@ -794,5 +836,268 @@ def make_estimator(params: Params, period: float, statics, accel_delay: float | 
         Lag of the accelerometers' averaging window behind the step [s]; default
         ``sensors.accel_delay`` (the MuJoCo simulation's); 0 for a continuous-time plant
         (the analytic model).
+    compiled : bool, optional
+        True: the compiled filter (:class:`CompiledUKF`) if numba is there; False:
+        filterpy's, batched; None (default): compiled unless the environment variable
+        ``AEOTTS_KERNEL`` is ``python``.
     """
-    return UKFEstimator(params, period, statics, accel_delay)
+    return UKFEstimator(params, period, statics, accel_delay, compiled)
+
+
+# ------------------------------------------------------------ the compiled filter
+KERNEL_ENV = "AEOTTS_KERNEL"
+"""Environment variable that selects the implementation: ``python`` runs filterpy's
+batched filter (the reference), anything else or unset the compiled one when numba is
+importable."""
+
+_KERNEL_INPUTS = ("lam_n", "hF", "hv", "h0", "F12", "m1", "m2", "shift", "wR", "s0", "s1", "s2",
+                  "T", "z0", "scale", "mu_c", "dmu", "inv_vs", "psi", "kappa_wR", "minus_N3")
+"""Order of the coefficient vector of :func:`_ukf_kernel`: λ + n of the sigma points, the
+measurement map (``_measurement_map``), F1 + F2, the masses, the speed shift c1·z2 of (6),
+and the tyre model (3): ω3·R2, σ0, σ1, σ2, T, z0, scale, μ_c, μ_s − μ_c, 1/v_s, ψ, κ·|ω3·R2|
+and −N̄3 (``_f3_many``'s names)."""
+
+KERNEL_OK, KERNEL_CHOLESKY, KERNEL_SINGULAR, KERNEL_NONFINITE = 0, 1, 2, 3
+"""Return codes of :func:`_ukf_kernel`: done; a sigma-point Cholesky failed; the
+innovation covariance is singular; the result is not finite (x and P then unchanged)."""
+
+
+def _ukf_kernel(x, P, Q, R, z, Wm, Wc, A, b, c, y_out, S_out):  # pragma: no cover (runs compiled)
+    """One UKF step, predict and update, of ``BatchedUKF`` in one compiled call.
+
+    The same algorithm as filterpy's ``predict`` + ``update`` with this module's models:
+    Merwe sigma points from the lower Cholesky factor of (λ + n)·P, the process map
+    x ↦ A·x + b (``fx_batch``), the unscented transform plus Q, the prior re-sampled,
+    the measurement model (6) with the tyre model (3) at every point (``hx_batch``, the
+    arithmetic of ``_f3_many`` line by line), the unscented transform plus R, the closed
+    2 × 2 inverse, the cross variance, gain and update. Plain loops over the 11 points:
+    the sums run in another order than numpy's BLAS calls, so the result is filterpy's to
+    round-off (``tests/test_estimator.py``). x and P are overwritten only on success;
+    y_out, S_out get the innovation and its covariance. Returns a ``KERNEL_*`` code.
+    """
+    n = 5
+    m = 2 * n + 1
+    lam_n = c[0]
+    L = np.zeros((n, n))
+    sig = np.empty((m, n))
+    sf = np.empty((m, n))
+    xm = np.empty(n)
+    Pp = np.empty((n, n))
+    # ---- sigma points of (x, P)
+    for j in range(n):
+        s = lam_n * P[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return 1
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            t = lam_n * P[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+    for j in range(n):
+        sig[0, j] = x[j]
+        for k in range(n):
+            sig[1 + k, j] = x[j] + L[j, k]
+            sig[1 + n + k, j] = x[j] - L[j, k]
+    # ---- process model and the prior
+    for i in range(m):
+        for r in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += sig[i, j] * A[r, j]
+            sf[i, r] = acc + b[r]
+    for j in range(n):
+        acc = 0.0
+        for i in range(m):
+            acc += Wm[i] * sf[i, j]
+        xm[j] = acc
+    for r in range(n):
+        for q in range(n):
+            acc = 0.0
+            for i in range(m):
+                acc += Wc[i] * (sf[i, r] - xm[r]) * (sf[i, q] - xm[q])
+            Pp[r, q] = acc + Q[r, q]
+    # ---- the prior re-sampled (filterpy's predict does so)
+    L[:, :] = 0.0
+    for j in range(n):
+        s = lam_n * Pp[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return 1
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            t = lam_n * Pp[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+    for j in range(n):
+        sig[0, j] = xm[j]
+        for k in range(n):
+            sig[1 + k, j] = xm[j] + L[j, k]
+            sig[1 + n + k, j] = xm[j] - L[j, k]
+    # ---- measurement model (6) with the tyre model (3) at each point
+    hF, hv, h0, F12, m1, m2, shift = c[1], c[2], c[3], c[4], c[5], c[6], c[7]
+    wR, s0, s1, s2, T, z0 = c[8], c[9], c[10], c[11], c[12], c[13]
+    sc, muc, dmu, ivs, psi, kwr, m_N3 = c[14], c[15], c[16], c[17], c[18], c[19], c[20]
+    hz = np.empty((m, 2))
+    for i in range(m):
+        Ft, v1, v2 = sig[i, 0], sig[i, 1], sig[i, 2]
+        H = hF * Ft + hv * (v1 - v2) + h0
+        vr = wR - (v2 - shift)
+        avr = abs(vr)
+        if psi == 0.5:
+            e = math.exp(-math.sqrt(avr * ivs))
+        else:
+            e = math.exp(-((avr * ivs) ** psi))
+        g = sc * (muc + dmu * e)
+        if g < 1e-12:
+            g = 1e-12
+        beta = s0 * avr / g + kwr
+        yb = beta * T
+        if yb > 1e-9:
+            zss = vr / beta
+            zT = zss + (z0 - zss) * math.exp(-yb)
+            zbar = zss + (z0 - zss) * (-math.expm1(-yb) / yb)
+        else:
+            zT = z0 + vr * T
+            zbar = z0 + 0.5 * vr * T
+        f3 = m_N3 * (s0 * zbar + s1 * (zT - z0) / T + s2 * vr)
+        hz[i, 0] = (-H - F12) / m1
+        hz[i, 1] = (H - f3) / m2
+    zp0 = 0.0
+    zp1 = 0.0
+    for i in range(m):
+        zp0 += Wm[i] * hz[i, 0]
+        zp1 += Wm[i] * hz[i, 1]
+    S00 = R[0, 0]
+    S01 = R[0, 1]
+    S10 = R[1, 0]
+    S11 = R[1, 1]
+    a00 = a01 = a11 = 0.0
+    for i in range(m):
+        d0 = hz[i, 0] - zp0
+        d1 = hz[i, 1] - zp1
+        a00 += Wc[i] * d0 * d0
+        a01 += Wc[i] * d0 * d1
+        a11 += Wc[i] * d1 * d1
+    S00 += a00
+    S01 += a01
+    S10 += a01
+    S11 += a11
+    det = S00 * S11 - S01 * S10
+    if not (det != 0.0 and math.isfinite(det)):
+        return 2
+    i00, i01, i10, i11 = S11 / det, -S01 / det, -S10 / det, S00 / det
+    # ---- cross variance, gain, update
+    y0 = z[0] - zp0
+    y1 = z[1] - zp1
+    K = np.empty((n, 2))
+    xn = np.empty(n)
+    for r in range(n):
+        p0 = 0.0
+        p1 = 0.0
+        for i in range(m):
+            w = Wc[i] * (sig[i, r] - xm[r])
+            p0 += w * (hz[i, 0] - zp0)
+            p1 += w * (hz[i, 1] - zp1)
+        K[r, 0] = p0 * i00 + p1 * i10
+        K[r, 1] = p0 * i01 + p1 * i11
+        xn[r] = xm[r] + (K[r, 0] * y0 + K[r, 1] * y1)
+    ok = True
+    for r in range(n):
+        ks0 = K[r, 0] * S00 + K[r, 1] * S10      # (K·S)[r]
+        ks1 = K[r, 0] * S01 + K[r, 1] * S11
+        for q in range(n):
+            Pp[r, q] -= ks0 * K[q, 0] + ks1 * K[q, 1]
+            if not math.isfinite(Pp[r, q]):
+                ok = False
+        if not math.isfinite(xn[r]):
+            ok = False
+    if not ok:
+        return 3
+    for r in range(n):
+        x[r] = xn[r]
+        for q in range(n):
+            P[r, q] = Pp[r, q]
+    y_out[0] = y0
+    y_out[1] = y1
+    S_out[0, 0] = S00
+    S_out[0, 1] = S01
+    S_out[1, 0] = S10
+    S_out[1, 1] = S11
+    return 0
+
+
+class CompiledUKF:
+    """The UKF of :class:`UKFEstimator` as one compiled call a step (:func:`_ukf_kernel`).
+
+    It holds what the estimator reads of filterpy's filter (x, P, Q, R, the innovation y
+    and its covariance S, the weights Wm, Wc of filterpy's Merwe sigma points) and runs
+    predict and update together in :meth:`filter`, with no per-step allocation in Python.
+
+    Parameters
+    ----------
+    alpha, beta, kappa : float
+        Merwe's sigma-point parameters (``EstimatorParams``).
+    estimator : UKFEstimator
+        The owner: its ``_kernel_inputs()`` gives the step's coefficients, its ``_A``, ``_b``
+        the process map. The compiled kernel itself is looked up at each call (module
+        state, not copied with the filter).
+    """
+
+    def __init__(self, alpha: float, beta: float, kappa: float, estimator):
+        n = 5
+        lambda_ = alpha ** 2 * (n + kappa) - n           # filterpy's _compute_weights
+        cw = 0.5 / (n + lambda_)
+        self.Wc = np.full(2 * n + 1, cw)
+        self.Wm = np.full(2 * n + 1, cw)
+        self.Wc[0] = lambda_ / (n + lambda_) + (1 - alpha ** 2 + beta)
+        self.Wm[0] = lambda_ / (n + lambda_)
+        self.x = np.zeros(n)
+        self.P = np.eye(n)
+        self.Q = np.eye(n)
+        self.R = np.eye(2)
+        self.y = np.zeros(2)
+        self.S = np.zeros((2, 2))
+        self._est = estimator
+
+    def filter(self, z: np.ndarray) -> bool:
+        """predict + update with measurement z [m/s²]; False (x, P unchanged) on a Cholesky
+        failure, a singular innovation covariance or a non-finite result."""
+        est = self._est
+        c = est._kernel_inputs()
+        return _KERNEL[0](self.x, self.P, self.Q, self.R, z, self.Wm, self.Wc, est._A, est._b, c,
+                          self.y, self.S) == KERNEL_OK
+
+
+_KERNEL = [None]          # the compiled kernel, False once it could not be built
+
+
+def _compiled_kernel():
+    """:func:`_ukf_kernel` compiled by numba (``@njit(cache=True)``: a later process loads
+    it from numba's cache), or None, with one line on standard error, if numba is missing
+    or the compilation fails (the estimator then runs filterpy's batched filter)."""
+    if _KERNEL[0] is None:
+        try:
+            fn = numba.njit(cache=True)(_ukf_kernel)
+            # compile now, on a harmless problem, so that a failure shows here
+            Pd = np.eye(5)
+            fn(np.zeros(5), Pd, Pd, np.eye(2), np.zeros(2), np.full(11, 0.1), np.full(11, 0.1),
+               Pd, np.zeros(5), np.ones(len(_KERNEL_INPUTS)), np.zeros(2), np.zeros((2, 2)))
+            _KERNEL[0] = fn
+        except Exception as exc:          # ImportError, or numba's own errors
+            print(f"aeotts: the compiled UKF is not available ({type(exc).__name__}: {exc}); "
+                  "running filterpy's numpy path", file=sys.stderr)
+            _KERNEL[0] = False
+    return _KERNEL[0] or None
+
+
+def compiled_filter_available() -> bool:
+    """Whether the estimator can run the compiled filter (numba importable and the kernel
+    compiled; compiles it on the first call)."""
+    return _compiled_kernel() is not None
