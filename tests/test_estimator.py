@@ -532,3 +532,27 @@ def test_compiled_filter_falls_back_with_one_line_without_numba(paper, monkeypat
 def test_kernel_switch_by_environment(paper, monkeypatch):
     monkeypatch.setenv(E.KERNEL_ENV, "python")
     assert not isinstance(E.make_estimator(paper, 0.01, model.statics(paper)).ukf, E.CompiledUKF)
+
+
+@needs_numba
+def test_compiled_tyre_model_equals_the_python_one(braked_run, paper):
+    """The compiled kernel's tyre model (3) against ``_f3_many``, the reference (itself
+    checked against a quadrature above), over free rolling to deep slip, with scale 0 (the
+    floor of g) and a bristle deflection from a real run. The same IEEE operations in the
+    same order; only exp, expm1 and pow come from two libm call sites, so 1e-14 relative
+    (a few ulps) is the bound, where a changed term or floor is off by far more."""
+    _, rec = braked_run
+    est = E.make_estimator(paper, 0.01, model.statics(paper), compiled=True)
+    for args in rec.inputs[:150]:
+        est.step(*args)
+    tyre = E._TYRE[0]
+    for scale in (0.0, 0.3, 1.0):
+        est.scale3 = scale
+        c = est._kernel_inputs()
+        v2s = (est.wR3 + np.array([-3.0, -0.3, -1e-3, -1e-9, 0.0, 1e-9, 1e-3, 0.3, 3.0])).tolist()
+        ends: list[float] = []
+        ref = est._f3_many(v2s, 0.0, ends)
+        for v2, F, zT in zip(v2s, ref, ends):
+            Fc, zc = tyre(c, v2)
+            assert Fc == pytest.approx(F, rel=1e-14, abs=1e-9), (scale, v2)
+            assert zc == pytest.approx(zT, rel=1e-14, abs=1e-18), (scale, v2)

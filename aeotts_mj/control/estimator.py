@@ -380,12 +380,6 @@ class UKFEstimator(Estimator):
         self._A = np.eye(5)
         self._b = np.zeros(5)
         self._h = np.zeros(3)
-        # the coefficients of the compiled kernel (_KERNEL_INPUTS); the constant ones set here,
-        # λ + n as filterpy forms it (λ = α²·(n + κ) − n, then + n)
-        self._kc = np.zeros(len(_KERNEL_INPUTS))
-        self._kc[[0, 5, 6, 9, 10, 11, 12, 15, 16, 17, 18]] = (
-            (ep.alpha ** 2 * (5 + ep.kappa) - 5) + 5, self.m1, self.m2, self._s0, self._s1, self._s2, T,
-            self._muc, self._dmu, self._ivs, self._psi)
         v0 = params.sim.initial_speed
         ukf.x = np.array([0.0, v0, v0, 0.0, 0.0])
         ukf.P = P_FLOOR.copy()
@@ -401,6 +395,13 @@ class UKFEstimator(Estimator):
         self._lock_speed = ep.lock_speed
         self._adapt_b = min(1.0, T / ep.adapt_time) if ep.adapt_time > 0.0 else 0.0
         self._m_nu = self._m_S = self._var_a1
+        # the coefficients of the compiled kernel (_KERNEL_INPUTS); the constant ones set here,
+        # λ + n as filterpy forms it (λ = α²·(n + κ) − n, then + n)
+        self._kc = np.zeros(len(_KERNEL_INPUTS))
+        self._kc[[0, 5, 6, 9, 10, 11, 12, 15, 16, 17, 18, 22, 23, 24, 25, 26, 27, 28, 29, 30]] = (
+            (ep.alpha ** 2 * (5 + ep.kappa) - 5) + 5, self.m1, self.m2, self._s0, self._s1, self._s2, T,
+            self._muc, self._dmu, self._ivs, self._psi, _SLOPE_DV, self._sd_vr, self._f3_rel,
+            self.sa ** 2, *np.diag(P_JITTER).tolist())
         # inputs of the current step, read by fx and hx (plain floats)
         self.F12 = 0.0            # F1 + F2 [N]
         self.dbar = 0.0           # step mean of δ [N]
@@ -592,9 +593,10 @@ class UKFEstimator(Estimator):
         hF, hv, h0 = self._measurement_map()
         wR = self.wR3
         c = self._kc
-        c[1], c[2], c[3], c[4] = hF, hv, h0, self.F12
-        c[7], c[8], c[13], c[14] = self._c1 * self.z2, wR, self.zb, self.scale3
-        c[19], c[20] = self._kap * abs(wR), -self.N3
+        c[1:5] = (hF, hv, h0, self.F12)
+        c[7:9] = (self._c1 * self.z2, wR)
+        c[13:15] = (self.zb, self.scale3)
+        c[19:22] = (self._kap * abs(wR), -self.N3, (self.T - self._c1) * self.z2)
         return c
 
     def step(self, t, accel, omega, normal_loads, tug_brake_torques, scales, braking) -> Estimate:
@@ -671,11 +673,13 @@ class UKFEstimator(Estimator):
             Q[0, 0] = q if q < self.Q_F_lifted else self.Q_F_lifted
         else:
             Q[0, 0] = self.Q_F_lifted
-        v2m = ukf.x[2].item() + (T - self._c1) * z2
-        F3c, Fp, Fm = self._f3_many([v2m, v2m + _SLOPE_DV, v2m - _SLOPE_DV], 0.0)
-        var_F3 = ((Fp - Fm) / (2.0 * _SLOPE_DV) * self._sd_vr) ** 2 + (self._f3_rel * F3c) ** 2
         R[0, 0] = self._var_a1 + (var1 + var2) / (self.m1 * self.m1)
-        R[1, 1] = self.sa ** 2 + var_F3 / (self.m2 * self.m2)
+        compiled = type(ukf) is CompiledUKF
+        if not compiled:        # the compiled kernel does this part itself (R[1, 1], var_F3)
+            v2m = ukf.x[2].item() + (T - self._c1) * z2
+            F3c, Fp, Fm = self._f3_many([v2m, v2m + _SLOPE_DV, v2m - _SLOPE_DV], 0.0)
+            var_F3 = ((Fp - Fm) / (2.0 * _SLOPE_DV) * self._sd_vr) ** 2 + (self._f3_rel * F3c) ** 2
+            R[1, 1] = self.sa ** 2 + var_F3 / (self.m2 * self.m2)
         # ---- the UKF step
         zv = self._zvec
         zv[0], zv[1] = z1, z2
@@ -690,10 +694,13 @@ class UKFEstimator(Estimator):
                 self.cholesky_resets += 1
                 ukf.x = self._x_save.copy()
                 ukf.P = P_FLOOR.copy()
+        if compiled:
+            var_F3 = ukf.var_F3[0]
         P = ukf.P
-        P += P.T
-        P *= 0.5
-        P += P_JITTER
+        if not (compiled and ok):       # the compiled kernel symmetrises P on success
+            P += P.T
+            P *= 0.5
+            P += P_JITTER
         if ok and self._adapt_time > 0.0:
             b = self._adapt_b
             self._m_nu += b * (ukf.y[0].item() ** 2 - self._m_nu)
@@ -702,7 +709,10 @@ class UKFEstimator(Estimator):
         # ---- outputs and the observers' states
         Ft, v1, v2, x1, x2 = ukf.x.tolist()
         H_mean = self._mean_H(Ft, v1, v2)
-        F3_model, zb = self._f3(v2 - self._c1 * z2)
+        if compiled:
+            F3_model, zb = _TYRE[0](self._kc, v2 - self._c1 * z2)
+        else:
+            F3_model, zb = self._f3(v2 - self._c1 * z2)
         self.zb = zb if math.isfinite(zb) else 0.0
         var_acc = (self.m2 * self.sa) ** 2 + P[0, 0].item()
         w = var_F3 / (var_F3 + var_acc)
@@ -851,18 +861,48 @@ batched filter (the reference), anything else or unset the compiled one when num
 importable."""
 
 _KERNEL_INPUTS = ("lam_n", "hF", "hv", "h0", "F12", "m1", "m2", "shift", "wR", "s0", "s1", "s2",
-                  "T", "z0", "scale", "mu_c", "dmu", "inv_vs", "psi", "kappa_wR", "minus_N3")
+                  "T", "z0", "scale", "mu_c", "dmu", "inv_vs", "psi", "kappa_wR", "minus_N3",
+                  "v2_shift_R", "slope_dv", "sd_vr", "f3_rel", "var_a2",
+                  "jitter_F", "jitter_v1", "jitter_v2", "jitter_x1", "jitter_x2")
 """Order of the coefficient vector of :func:`_ukf_kernel`: λ + n of the sigma points, the
 measurement map (``_measurement_map``), F1 + F2, the masses, the speed shift c1·z2 of (6),
-and the tyre model (3): ω3·R2, σ0, σ1, σ2, T, z0, scale, μ_c, μ_s − μ_c, 1/v_s, ψ, κ·|ω3·R2|
-and −N̄3 (``_f3_many``'s names)."""
+the tyre model (3): ω3·R2, σ0, σ1, σ2, T, z0, scale, μ_c, μ_s − μ_c, 1/v_s, ψ, κ·|ω3·R2| and
+−N̄3 (``_f3_many``'s names); for R[1, 1] the speed shift (T − c1)·z2 of the slope's speed,
+``_SLOPE_DV``, R2·σ_ω/√2, ``f3_model_rel_std`` and σ_a²; the diagonal of :data:`P_JITTER`."""
 
 KERNEL_OK, KERNEL_CHOLESKY, KERNEL_SINGULAR, KERNEL_NONFINITE = 0, 1, 2, 3
 """Return codes of :func:`_ukf_kernel`: done; a sigma-point Cholesky failed; the
 innovation covariance is singular; the result is not finite (x and P then unchanged)."""
 
 
-def _ukf_kernel(x, P, Q, R, z, Wm, Wc, A, b, c, y_out, S_out):  # pragma: no cover (runs compiled)
+def _tyre_mean(c, v2):  # pragma: no cover (runs compiled)
+    """(F̄3 [N], z(T) [m]) of the tyre model (3) at the mean aircraft speed v2 [m/s], with the
+    step's constants in the kernel's coefficient vector c: ``_f3_many``'s loop body, line by
+    line, for one speed (compiled; ``tests/test_estimator.py`` compares the two)."""
+    wR, s0, s1, s2, T, z0 = c[8], c[9], c[10], c[11], c[12], c[13]
+    sc, muc, dmu, ivs, psi, kwr, m_N3 = c[14], c[15], c[16], c[17], c[18], c[19], c[20]
+    vr = wR - v2
+    avr = abs(vr)
+    if psi == 0.5:
+        e = math.exp(-math.sqrt(avr * ivs))
+    else:
+        e = math.exp(-((avr * ivs) ** psi))
+    g = sc * (muc + dmu * e)
+    if g < 1e-12:
+        g = 1e-12
+    beta = s0 * avr / g + kwr
+    y = beta * T
+    if y > 1e-9:
+        zss = vr / beta
+        zT = zss + (z0 - zss) * math.exp(-y)
+        zbar = zss + (z0 - zss) * (-math.expm1(-y) / y)
+    else:
+        zT = z0 + vr * T
+        zbar = z0 + 0.5 * vr * T
+    return m_N3 * (s0 * zbar + s1 * (zT - z0) / T + s2 * vr), zT
+
+
+def _ukf_kernel(x, P, Q, R, z, Wm, Wc, A, b, c, y_out, S_out, var_out):  # pragma: no cover (runs compiled)
     """One UKF step, predict and update, of ``BatchedUKF`` in one compiled call.
 
     The same algorithm as filterpy's ``predict`` + ``update`` with this module's models:
@@ -872,12 +912,23 @@ def _ukf_kernel(x, P, Q, R, z, Wm, Wc, A, b, c, y_out, S_out):  # pragma: no cov
     arithmetic of ``_f3_many`` line by line), the unscented transform plus R, the closed
     2 × 2 inverse, the cross variance, gain and update. Plain loops over the 11 points:
     the sums run in another order than numpy's BLAS calls, so the result is filterpy's to
-    round-off (``tests/test_estimator.py``). x and P are overwritten only on success;
+    round-off (``tests/test_estimator.py``). Before the filter it sets R[1, 1] from the
+    tyre model's slope (``step``'s noise of this step; var_out[0] gets var_F3 [N²]); x and
+    P are overwritten only on success, P then symmetrised with :data:`P_JITTER` added;
     y_out, S_out get the innovation and its covariance. Returns a ``KERNEL_*`` code.
     """
     n = 5
     m = 2 * n + 1
     lam_n = c[0]
+    # ---- R[1, 1]: the accelerometer's and the tyre model's variance (step(), "noise")
+    v2m = x[2] + c[21]
+    dv = c[22]
+    F3c = _tyre_mean(c, v2m)[0]
+    Fp = _tyre_mean(c, v2m + dv)[0]
+    Fm = _tyre_mean(c, v2m - dv)[0]
+    var_F3 = ((Fp - Fm) / (2.0 * dv) * c[23]) ** 2 + (c[24] * F3c) ** 2
+    var_out[0] = var_F3
+    R[1, 1] = c[25] + var_F3 / (c[6] * c[6])
     L = np.zeros((n, n))
     sig = np.empty((m, n))
     sf = np.empty((m, n))
@@ -942,31 +993,11 @@ def _ukf_kernel(x, P, Q, R, z, Wm, Wc, A, b, c, y_out, S_out):  # pragma: no cov
             sig[1 + n + k, j] = xm[j] - L[j, k]
     # ---- measurement model (6) with the tyre model (3) at each point
     hF, hv, h0, F12, m1, m2, shift = c[1], c[2], c[3], c[4], c[5], c[6], c[7]
-    wR, s0, s1, s2, T, z0 = c[8], c[9], c[10], c[11], c[12], c[13]
-    sc, muc, dmu, ivs, psi, kwr, m_N3 = c[14], c[15], c[16], c[17], c[18], c[19], c[20]
     hz = np.empty((m, 2))
     for i in range(m):
         Ft, v1, v2 = sig[i, 0], sig[i, 1], sig[i, 2]
         H = hF * Ft + hv * (v1 - v2) + h0
-        vr = wR - (v2 - shift)
-        avr = abs(vr)
-        if psi == 0.5:
-            e = math.exp(-math.sqrt(avr * ivs))
-        else:
-            e = math.exp(-((avr * ivs) ** psi))
-        g = sc * (muc + dmu * e)
-        if g < 1e-12:
-            g = 1e-12
-        beta = s0 * avr / g + kwr
-        yb = beta * T
-        if yb > 1e-9:
-            zss = vr / beta
-            zT = zss + (z0 - zss) * math.exp(-yb)
-            zbar = zss + (z0 - zss) * (-math.expm1(-yb) / yb)
-        else:
-            zT = z0 + vr * T
-            zbar = z0 + 0.5 * vr * T
-        f3 = m_N3 * (s0 * zbar + s1 * (zT - z0) / T + s2 * vr)
+        f3 = _tyre_mean(c, v2 - shift)[0]
         hz[i, 0] = (-H - F12) / m1
         hz[i, 1] = (H - f3) / m2
     zp0 = 0.0
@@ -1020,10 +1051,12 @@ def _ukf_kernel(x, P, Q, R, z, Wm, Wc, A, b, c, y_out, S_out):  # pragma: no cov
             ok = False
     if not ok:
         return 3
+    # commit, P symmetrised and P_JITTER added (as step() does on filterpy's path)
     for r in range(n):
         x[r] = xn[r]
         for q in range(n):
-            P[r, q] = Pp[r, q]
+            P[r, q] = (Pp[r, q] + Pp[q, r]) * 0.5
+        P[r, r] += c[26 + r]
     y_out[0] = y0
     y_out[1] = y1
     S_out[0, 0] = S00
@@ -1064,6 +1097,7 @@ class CompiledUKF:
         self.R = np.eye(2)
         self.y = np.zeros(2)
         self.S = np.zeros((2, 2))
+        self.var_F3 = np.zeros(1)        # the tyre model's variance of the step [N²]
         self._est = estimator
 
     def filter(self, z: np.ndarray) -> bool:
@@ -1072,10 +1106,11 @@ class CompiledUKF:
         est = self._est
         c = est._kernel_inputs()
         return _KERNEL[0](self.x, self.P, self.Q, self.R, z, self.Wm, self.Wc, est._A, est._b, c,
-                          self.y, self.S) == KERNEL_OK
+                          self.y, self.S, self.var_F3) == KERNEL_OK
 
 
 _KERNEL = [None]          # the compiled kernel, False once it could not be built
+_TYRE = [None]            # _tyre_mean compiled, for the calls from Python
 
 
 def _compiled_kernel():
@@ -1084,12 +1119,15 @@ def _compiled_kernel():
     or the compilation fails (the estimator then runs filterpy's batched filter)."""
     if _KERNEL[0] is None:
         try:
+            numba.extending.register_jitable(_tyre_mean)     # callable from the kernel
+            tyre = numba.njit(cache=True)(_tyre_mean)
             fn = numba.njit(cache=True)(_ukf_kernel)
             # compile now, on a harmless problem, so that a failure shows here
             Pd = np.eye(5)
             fn(np.zeros(5), Pd, Pd, np.eye(2), np.zeros(2), np.full(11, 0.1), np.full(11, 0.1),
-               Pd, np.zeros(5), np.ones(len(_KERNEL_INPUTS)), np.zeros(2), np.zeros((2, 2)))
-            _KERNEL[0] = fn
+               Pd, np.zeros(5), np.ones(len(_KERNEL_INPUTS)), np.zeros(2), np.zeros((2, 2)), np.zeros(1))
+            tyre(np.ones(len(_KERNEL_INPUTS)), 0.5)
+            _KERNEL[0], _TYRE[0] = fn, tyre
         except Exception as exc:          # ImportError, or numba's own errors
             print(f"aeotts: the compiled UKF is not available ({type(exc).__name__}: {exc}); "
                   "running filterpy's numpy path", file=sys.stderr)
