@@ -519,9 +519,12 @@ def test_closed_form_inverse():
 
 def test_compiled_filter_falls_back_with_one_line_without_numba(paper, monkeypatch, capsys):
     """No numba (an import that fails): one line on stderr, and filterpy's batched filter runs."""
+    from aeotts_mj.core import compiled
     from aeotts_mj.core.lazy import LazyModule
-    monkeypatch.setattr(E, "numba", LazyModule("aeotts_no_such_module_numba"))
+    monkeypatch.setattr(compiled, "numba", LazyModule("aeotts_no_such_module_numba"))
+    monkeypatch.setattr(compiled, "_BUILT", {})
     monkeypatch.setattr(E, "_KERNEL", [None])
+    monkeypatch.setattr(E, "_TYRE", [None])
     est = E.make_estimator(paper, 0.01, model.statics(paper), compiled=True)
     E.make_estimator(paper, 0.01, model.statics(paper), compiled=True)   # said once only
     assert not isinstance(est.ukf, E.CompiledUKF)
@@ -530,7 +533,8 @@ def test_compiled_filter_falls_back_with_one_line_without_numba(paper, monkeypat
 
 
 def test_kernel_switch_by_environment(paper, monkeypatch):
-    monkeypatch.setenv(E.KERNEL_ENV, "python")
+    from aeotts_mj.core.compiled import KERNEL_ENV
+    monkeypatch.setenv(KERNEL_ENV, "python")
     assert not isinstance(E.make_estimator(paper, 0.01, model.statics(paper)).ukf, E.CompiledUKF)
 
 

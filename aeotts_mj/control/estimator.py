@@ -219,20 +219,16 @@ filterpy's sigma points, unscented transforms and update algebra are about 60 µ
 from __future__ import annotations
 
 import math
-import os
-import sys
 from dataclasses import replace
 
 import numpy as np
 
 from aeotts_mj.control.interface import Estimate, Estimator
-from aeotts_mj.core.lazy import LazyModule
+from aeotts_mj.core import compiled as jit
 from aeotts_mj.core.params import ESTIMATOR_MIN_RATE, G, ParamError, Params, longitudinal_masses
 from aeotts_mj.laws.sensors import accel_delay as accel_delay_of, accel_noise_std
 
-__all__ = ["Estimate", "UKFEstimator", "make_estimator", "MIN_RATE", "compiled_filter_available"]
-
-numba = LazyModule("numba")
+__all__ = ["Estimate", "UKFEstimator", "make_estimator", "MIN_RATE", "CompiledUKF", "compiled_filter_available"]
 
 # ------------------------------------------------------------------ constants
 # The tuning of the filter (process noise, model error, covariance matching, lock
@@ -368,7 +364,7 @@ class UKFEstimator(Estimator):
         self.R = np.diag([self._var_a1, self.sa ** 2])
         # filter: the compiled one (numba) or filterpy's, batched (``compiled``, module docstring "Cost")
         if compiled is None:
-            compiled = os.environ.get(KERNEL_ENV, "compiled") != "python"
+            compiled = jit.compiled_wanted()
         if compiled and _compiled_kernel() is not None:
             ukf = CompiledUKF(ep.alpha, ep.beta, ep.kappa, self)
         else:
@@ -855,11 +851,6 @@ def make_estimator(params: Params, period: float, statics, accel_delay: float | 
 
 
 # ------------------------------------------------------------ the compiled filter
-KERNEL_ENV = "AEOTTS_KERNEL"
-"""Environment variable that selects the implementation: ``python`` runs filterpy's
-batched filter (the reference), anything else or unset the compiled one when numba is
-importable."""
-
 _KERNEL_INPUTS = ("lam_n", "hF", "hv", "h0", "F12", "m1", "m2", "shift", "wR", "s0", "s1", "s2",
                   "T", "z0", "scale", "mu_c", "dmu", "inv_vs", "psi", "kappa_wR", "minus_N3",
                   "v2_shift_R", "slope_dv", "sd_vr", "f3_rel", "var_a2",
@@ -1109,29 +1100,23 @@ class CompiledUKF:
                           self.y, self.S, self.var_F3) == KERNEL_OK
 
 
-_KERNEL = [None]          # the compiled kernel, False once it could not be built
+_KERNEL = [None]          # the compiled kernel once built; False if it could not be
 _TYRE = [None]            # _tyre_mean compiled, for the calls from Python
 
 
 def _compiled_kernel():
-    """:func:`_ukf_kernel` compiled by numba (``@njit(cache=True)``: a later process loads
-    it from numba's cache), or None, with one line on standard error, if numba is missing
-    or the compilation fails (the estimator then runs filterpy's batched filter)."""
+    """:func:`_ukf_kernel` compiled (``core.compiled.compile_kernel``), or None, with one
+    line on standard error, if numba is missing or the compilation fails (the estimator
+    then runs filterpy's batched filter)."""
     if _KERNEL[0] is None:
-        try:
-            numba.extending.register_jitable(_tyre_mean)     # callable from the kernel
-            tyre = numba.njit(cache=True)(_tyre_mean)
-            fn = numba.njit(cache=True)(_ukf_kernel)
-            # compile now, on a harmless problem, so that a failure shows here
-            Pd = np.eye(5)
-            fn(np.zeros(5), Pd, Pd, np.eye(2), np.zeros(2), np.full(11, 0.1), np.full(11, 0.1),
-               Pd, np.zeros(5), np.ones(len(_KERNEL_INPUTS)), np.zeros(2), np.zeros((2, 2)), np.zeros(1))
-            tyre(np.ones(len(_KERNEL_INPUTS)), 0.5)
-            _KERNEL[0], _TYRE[0] = fn, tyre
-        except Exception as exc:          # ImportError, or numba's own errors
-            print(f"aeotts: the compiled UKF is not available ({type(exc).__name__}: {exc}); "
-                  "running filterpy's numpy path", file=sys.stderr)
-            _KERNEL[0] = False
+        Pd = np.eye(5)
+        c = np.ones(len(_KERNEL_INPUTS))
+        fn = jit.compile_kernel("UKF", _ukf_kernel,
+                                (np.zeros(5), Pd, Pd, np.eye(2), np.zeros(2), np.full(11, 0.1),
+                                 np.full(11, 0.1), Pd, np.zeros(5), c, np.zeros(2), np.zeros((2, 2)),
+                                 np.zeros(1)), jitable=(_tyre_mean,))
+        tyre = jit.compile_kernel("UKF tyre model", _tyre_mean, (c, 0.5)) if fn is not None else None
+        _KERNEL[0], _TYRE[0] = (fn, tyre) if tyre is not None else (False, None)
     return _KERNEL[0] or None
 
 
