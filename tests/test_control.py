@@ -347,9 +347,56 @@ def test_control_override_changes_a_run(tmp_path, standard_runs):
 
 def test_controller_step_cost():
     cost = C.measure_step_cost("opt-fuzzy", PARAMS, calls=3000, gains=tune.gains_for(PARAMS))
-    # measured 35–60 µs on the 2-core development machine (two tire.inverse_slip dominate);
+    # measured 35–60 µs on the 2-core development machine with the Python code (two
+    # tire.inverse_slip dominate), 11 µs with the compiled distribution and slips;
     # 400 µs would cost a 20x-real-time run its whole 500 µs budget per period
     assert cost < 400e-6
+
+
+def _python_targets(F_tol, F_N1, F_N2, v, s1, s2, margin, optimized, tp):
+    """The reference: FollowUpController.step's Python code for the distribution and slips."""
+    if optimized:
+        F1_max, F2_max, _, _ = C.adhesion_limits(v, F_N1, F_N2, s1, s2, tp, margin)
+        F1, F2 = C.distribute_optimized(F_tol, F_N1, F_N2, F1_max, F2_max)
+    else:
+        F1, F2 = C.distribute_average(F_tol)
+    lam1, sat1 = T.inverse_slip(F1, F_N1, v, tp, s1)
+    lam2, sat2 = T.inverse_slip(F2, F_N2, v, tp, s2)
+    return [F1, F2, lam1, float(sat1), lam2, float(sat2)]
+
+
+@pytest.mark.skipif(C._targets_kernel(*C._curve_constants(PARAMS.tug_tire)) is None,
+                    reason="numba is not installed")
+def test_compiled_slip_targets_equal_the_python_code():
+    """The compiled distribution and target slips against the Python code they replace, over
+    demands from none to beyond adhesion, unloaded and loaded axles, speeds from standstill
+    to the table's end and surfaces on and off the peak table (off it the compiled code must
+    decline, returning 1). Bit for bit: the same IEEE operations in the same order, and the
+    case CSVs are byte-identical with either (checked on opt-fuzzy standard, avg-fuzzy and
+    avg-pi wet, 3 s)."""
+    tp = PARAMS.tug_tire
+    k, table = C._curve_constants(tp)
+    kern = C._TARGETS[0]
+    out = np.zeros(6)
+    rng = random.Random(5)
+    n_on = n_off = 0
+    for _ in range(3000):
+        v = rng.choice([0.0, 0.01, 0.3, 2.0, 8.0, 11.1, 29.0, 35.0]) * rng.uniform(0.9, 1.1)
+        s1 = rng.choice([1.0, 0.6, 0.05, 1.5, 0.01, 2.0, rng.uniform(0.05, 1.5)])
+        s2 = s1 if rng.random() < 0.6 else rng.uniform(0.05, 1.5)
+        F_N1 = rng.choice([0.0, -10.0, rng.uniform(1e4, 3e5)])
+        F_N2 = rng.choice([0.0, rng.uniform(1e4, 2.5e5)])
+        F_tol = rng.choice([0.0, rng.uniform(0.0, 1e5), rng.uniform(1e5, 6e5)])
+        opt = rng.random() < 0.5
+        code = kern(F_tol, F_N1, F_N2, v, s1, s2, 0.95, opt, k, table, out)
+        on_table = v <= k[9] and all(0.05 <= s <= 1.5 for s in (s1, s2))
+        if code == 0:
+            n_on += 1
+            assert out.tolist() == _python_targets(F_tol, F_N1, F_N2, v, s1, s2, 0.95, opt, tp)
+        else:
+            n_off += 1
+            assert not on_table
+    assert n_on > 1500 and n_off > 100
 
 
 # ============================================================================ braking runs

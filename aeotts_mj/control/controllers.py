@@ -162,7 +162,10 @@ import math
 import time
 from typing import Any
 
+import numpy as np
+
 from aeotts_mj.control import fuzzy
+from aeotts_mj.core import compiled as jit
 from aeotts_mj.laws import tire as tire_mod
 from aeotts_mj.control.interface import Command, Controller, Estimate, Measurements, Oracle
 from aeotts_mj.core.params import CONTROLLERS, ParamError, Params, longitudinal_masses
@@ -556,6 +559,10 @@ class FollowUpController(Controller):
         self.v_lo, self.v_hi = float(c.slip_speed_floor), float(c.slip_control_min_speed)
         self.p_max = float(params.brakes.tug_pressure_max)
         self.detail: dict[str, Any] = {}
+        # the compiled distribution and target slips (_slip_targets), on the tyre's peak table
+        self._k, self._lam_table = _curve_constants(self.tp)
+        self._out = np.zeros(6)
+        self.compiled = jit.compiled_wanted() and _targets_kernel(self._k, self._lam_table) is not None
 
     def reset(self) -> None:
         """Clear the slip loops' and the correction's states (done before the brake onset)."""
@@ -600,13 +607,18 @@ class FollowUpController(Controller):
         v = est.v1
         v = v if v > 0.0 else 0.0
         tp = self.tp
-        if self.optimized:
-            F1_max, F2_max, _, _ = adhesion_limits(v, F_N1, F_N2, s1, s2, tp, self.margin)
-            F1, F2 = distribute_optimized(F_tol, F_N1, F_N2, F1_max, F2_max)
-        else:
-            F1, F2 = distribute_average(F_tol)
-        lam1, sat1 = tire_mod.inverse_slip(F1, F_N1, v, tp, s1)
-        lam2, sat2 = tire_mod.inverse_slip(F2, F_N2, v, tp, s2)
+        out = self._out
+        if self.compiled and _TARGETS[0](float(F_tol), float(F_N1), float(F_N2), float(v), float(s1), float(s2),
+                                         self.margin, self.optimized, self._k, self._lam_table, out) == 0:
+            F1, F2, lam1, sat1, lam2, sat2 = out.tolist()
+        else:                           # the reference (and the speeds and surfaces off the table)
+            if self.optimized:
+                F1_max, F2_max, _, _ = adhesion_limits(v, F_N1, F_N2, s1, s2, tp, self.margin)
+                F1, F2 = distribute_optimized(F_tol, F_N1, F_N2, F1_max, F2_max)
+            else:
+                F1, F2 = distribute_average(F_tol)
+            lam1, sat1 = tire_mod.inverse_slip(F1, F_N1, v, tp, s1)
+            lam2, sat2 = tire_mod.inverse_slip(F2, F_N2, v, tp, s2)
         # weight of the slip loop: 1 above v_hi, 0 below v_lo (then the holding torque alone)
         v_lo = self.v_lo
         if v >= self.v_hi:
@@ -634,6 +646,150 @@ class FollowUpController(Controller):
                        "slip_meas": (lp1.lam_f, lp2.lam_f), "correction": corr}
         return Command(p1, p2, {"slip_target_front": float(lam1), "slip_target_rear": float(lam2),
                                 "required_force_N": F_tol})
+
+
+# ------------------------------------------------ compiled distribution and slips
+_K_NAMES = ("sigma0", "sigma2", "mu_c", "dmu", "v_s", "psi", "kappa", "v_eps", "g_floor",
+            "v_hi", "lv_lo", "dlv", "s_lo", "s_hi", "ds", "ns", "nv", "inverse_tol", "inverse_maxit")
+"""Order of the constant vector of :func:`_slip_targets`: the lumped steady curve of
+``tire._Curve`` (σ0, σ2, μ_c, μ_s − μ_c, v_s, ψ, κ, v_ε, ``tire.G_FLOOR``), the peak
+table's grid (``tire._PeakTable``: v_max, log v_ε, Δlog v, scale range and step, the node
+counts) and the inverse's ``tire.INVERSE_TOL``, ``tire.INVERSE_MAXIT``."""
+
+
+def _curve_constants(tp) -> tuple[np.ndarray, np.ndarray]:
+    """(constant vector in ``_K_NAMES`` order, λ*(log v, scale) table) of the tug tyre's
+    lumped curve and peak table (``tire._table``, built on first use)."""
+    tab = tire_mod._table(tp, "lumped")
+    cv = tab.curve
+    k = np.array([cv.s0, cv.s2, cv.mu_c, cv.dmu, cv.vs, cv.psi, cv.kappa, cv.v_eps, tire_mod.G_FLOOR,
+                  tab.v_hi, tab.lv_lo, tab.dlv, tab.s_lo, tab.s_hi, tab.ds, tab.ns, tire_mod.PEAK_TABLE_NV,
+                  tire_mod.INVERSE_TOL, tire_mod.INVERSE_MAXIT], dtype=float)
+    return k, np.ascontiguousarray(tab.lam, dtype=float)
+
+
+def _curve_mu(lam, v, scale, k):  # pragma: no cover (runs compiled)
+    """μ_b(λ, v, scale) of the lumped steady curve: ``tire._Curve.mu``, line by line."""
+    v_eps, s0 = k[7], k[0]
+    v_ref = v if v > v_eps else v_eps
+    v_r = -lam * v_ref
+    wR = v - lam * v_ref
+    avr = abs(v_r)
+    g = scale * (k[2] + k[3] * math.exp(-abs(v_r / k[4]) ** k[5]))
+    gf = g if g > k[8] else k[8]
+    beta = s0 * avr / gf + k[6] * abs(wR)
+    z = v_r / beta if beta > 0.0 else 0.0
+    return -(s0 * z + k[1] * v_r)
+
+
+def _peak(v, s, k, table):  # pragma: no cover (runs compiled)
+    """(λ*, μ*, on the table) at (v, s): ``tire._PeakTable.peak_scalar`` on the table only."""
+    if v < k[7]:
+        v = k[7]
+    if not (v <= k[9] and k[12] <= s <= k[13]):
+        return 0.0, 0.0, False
+    nv, ns = int(k[16]), int(k[15])
+    x = (math.log(v) - k[10]) / k[11]
+    i = int(x)
+    if i >= nv - 1:
+        i = nv - 2
+    fx = x - i
+    y = (s - k[12]) / k[14]
+    j = int(y)
+    if j >= ns - 1:
+        j = ns - 2
+    fy = y - j
+    a = table[i, j] + fy * (table[i, j + 1] - table[i, j])
+    b = table[i + 1, j] + fy * (table[i + 1, j + 1] - table[i + 1, j])
+    lam = a + fx * (b - a)
+    return lam, _curve_mu(lam, v, s, k), True
+
+
+def _inverse(F, F_n, v, s, k, table):  # pragma: no cover (runs compiled)
+    """(λ, saturated, on the table): ``tire._inverse_scalar`` (Illinois on [0, λ*]), line by line."""
+    if not F > 0.0:
+        return 0.0, False, True
+    v = v if v > k[7] else k[7]
+    lam_pk, mu_pk, ok = _peak(v, s, k, table)
+    if not ok:
+        return 0.0, False, False
+    if not F_n > 0.0:
+        return lam_pk, True, True
+    target = F / F_n
+    if target > mu_pk:
+        return lam_pk, True, True
+    tol = k[17]
+    a, fa = 0.0, -target
+    b, fb = lam_pk, mu_pk - target
+    if fb <= tol:
+        return lam_pk, False, True
+    side = 0
+    c = b
+    for _ in range(int(k[18])):
+        c = (a * fb - b * fa) / (fb - fa)
+        fc = _curve_mu(c, v, s, k) - target
+        if abs(fc) <= tol:
+            break
+        if fc > 0.0:
+            b, fb = c, fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            a, fa = c, fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        if b - a <= tol:
+            c = 0.5 * (a + b)
+            break
+    return c, False, True
+
+
+def _slip_targets(F_tol, F_N1, F_N2, v, s1, s2, margin, optimized, k, table, out):  # pragma: no cover
+    """The distribution and both target slips of :meth:`FollowUpController.step` in one
+    compiled call: ``adhesion_limits`` + ``distribute_optimized`` (or ``distribute_average``)
+    + two ``tire.inverse_slip``, with the same arithmetic (``tests/test_control.py``
+    compares them). out = (F1, F2, λ1, saturated1, λ2, saturated2). Returns 0, or 1 if a
+    speed or surface is off the peak table (the caller then runs the Python code, which
+    maximises the curve directly there)."""
+    if optimized:
+        lam1, mu1, ok1 = _peak(v, s1, k, table)
+        if s2 == s1:
+            mu2, ok2 = mu1, ok1
+        else:
+            lam2, mu2, ok2 = _peak(v, s2, k, table)
+        if not (ok1 and ok2):
+            return 1
+        F1, F2 = distribute_optimized(F_tol, F_N1, F_N2, margin * mu1 * max(F_N1, 0.0),
+                                      margin * mu2 * max(F_N2, 0.0))
+    else:
+        F1, F2 = distribute_average(F_tol)
+    l1, t1, ok1 = _inverse(F1, F_N1, v, s1, k, table)
+    l2, t2, ok2 = _inverse(F2, F_N2, v, s2, k, table)
+    if not (ok1 and ok2):
+        return 1
+    out[0] = F1
+    out[1] = F2
+    out[2] = l1
+    out[3] = 1.0 if t1 else 0.0
+    out[4] = l2
+    out[5] = 1.0 if t2 else 0.0
+    return 0
+
+
+_TARGETS = [None]         # the compiled _slip_targets once built (None before, or if it cannot be)
+
+
+def _targets_kernel(k: np.ndarray, table: np.ndarray):
+    """:func:`_slip_targets` compiled (``core.compiled.compile_kernel``; the first call
+    compiles it on a problem of the curve ``k``, ``table``), or None."""
+    if _TARGETS[0] is None:
+        _TARGETS[0] = jit.compile_kernel(
+            "controller slip targets", _slip_targets,
+            (1.0e4, 1.0e5, 1.0e5, 8.0, 1.0, 1.0, 0.95, True, k, table, np.zeros(6)),
+            jitable=(_curve_mu, _peak, _inverse, distribute_optimized, distribute_average)) or False
+    return _TARGETS[0] or None
 
 
 METHODS: dict[str, tuple[str, str]] = {
