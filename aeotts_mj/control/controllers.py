@@ -149,11 +149,19 @@ variants ``consistent-as-published`` and ``consistent``). With the paper's own E
 average split overloads the rear axle and the optimized one wins by 57–76 % in the
 standard condition over five seeds (tests/test_control.py, tests/test_study.py).
 
-Cost: one call of :meth:`FollowUpController.step` is Python floats only (two
+Cost: in Python floats, one call of :meth:`FollowUpController.step` (two
 ``tire.inverse_slip``, one ``tire.peak`` for the optimized distribution, two fuzzy
-surface look-ups): 18 µs (avg-pi) to 26 µs (opt-fuzzy) on the 2-core development machine
-(:func:`measure_step_cost`), 30–50 µs inside a run on a loaded machine; the two
-``tire.inverse_slip`` are two thirds of it.
+surface look-ups) costs 18 µs (avg-pi) to 26 µs (opt-fuzzy) on the 2-core development
+machine (:func:`measure_step_cost`), 30–50 µs inside a run on a loaded machine; the two
+``tire.inverse_slip`` are two thirds of it. The distribution and the two target slips
+therefore run as one numba call (:func:`_slip_targets`: ``adhesion_limits``,
+``distribute_*`` and ``tire.inverse_slip`` on the peak table, the same operations in the
+same order, so bit for bit the same numbers; ``tests/test_control.py``), built on first
+use by :mod:`aeotts_mj.core.compiled` (``@njit(cache=True)``; ``AEOTTS_KERNEL=python``
+or no numba: the Python code, which also takes the speeds and surfaces off the table).
+Measured with timeit on the state of a 3 s standard run (loaded 2-core VM): opt-fuzzy
+29.5 µs a step in Python, 11 µs compiled; the rest is the slip loops and two fuzzy
+surface look-ups of about 1 µs each.
 """
 
 from __future__ import annotations

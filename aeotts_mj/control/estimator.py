@@ -207,13 +207,31 @@ on by the accelerometers. Anything else raises :class:`params.ParamError`.
 Cost (``aeotts bench`` measures it: ``components.estimator_step_us``)
 --------------------------------------------------------------------
 filterpy's UKF loops over the 11 sigma points in Python: it calls fx and hx once per
-point and builds the sigma points row by row. The filter used here is filterpy's with
-those loops batched (:func:`_filter_classes`): (5) and the H̄ part of (6) are affine in the
-state within one contact state of the clamp, so all points go through one matrix product;
-only the tyre model (3) is evaluated per point, in one loop of plain floats. The result is
-filterpy's to round-off (``tests/test_estimator.py`` runs the two side by side). Measured
-on this machine: 240 µs a step with the per-point models, 105–115 µs batched, of which
-filterpy's sigma points, unscented transforms and update algebra are about 60 µs.
+point and builds the sigma points row by row. Two implementations of the same filter are
+here, selected by ``UKFEstimator(..., compiled=)`` (default: compiled unless
+``AEOTTS_KERNEL=python``, :mod:`aeotts_mj.core.compiled`):
+
+* **compiled** (:class:`CompiledUKF`): one numba call per step (:func:`_ukf_kernel`)
+  does what the batched filterpy filter does, the noise R[1, 1] from the tyre model's
+  slope and the symmetrisation of P included, in plain loops over the 11 points with no
+  allocation in Python; the tyre model (3) is :func:`_tyre_mean`, ``_f3_many``'s loop
+  body for one speed (bit for bit, tested). Built on first use with ``@njit(cache=True)``:
+  about 3 s of compilation in the first process after an install or a change of this
+  file, 0.4 s to load from numba's cache in later ones. Without numba (or if it fails to
+  compile) one line on standard error, and the batched filter runs.
+* **batched filterpy** (:func:`_filter_classes`), the reference: filterpy's filter with
+  its per-point loops batched: (5) and the H̄ part of (6) are affine in the state within
+  one contact state of the clamp, so all points go through one matrix product; only the
+  tyre model (3) is evaluated per point, in one loop of plain floats.
+
+Both are filterpy's stock filter to round-off (``tests/test_estimator.py`` runs them side
+by side). The compiled sums run in another order than numpy's BLAS calls; the sigma-point
+weights (10 and −96) amplify that round-off: replaying a 3 s opt-fuzzy run, the compiled
+Ft is within 7e-8 N of the batched one (2e-11 of its range), the speeds within 3e-12 m/s;
+in the closed loop of that run the recorded forces differ by at most 8e-7 N. Measured
+with timeit on the state of a 3 s standard opt-fuzzy run (2-core AMD EPYC VM, loaded):
+batched 170–175 µs a step, compiled 21–23 µs, most of it the Python of :meth:`step`
+around the call (the kernel itself is 3–4 µs).
 """
 
 from __future__ import annotations
@@ -267,6 +285,12 @@ class UKFEstimator(Estimator):
         Control period [s]: the interval between calls of :meth:`step`.
     statics : model.Statics
         Static loads of the parameter set (tyre loads, clamp precompressions).
+    accel_delay : float, optional
+        Lag of the accelerometers' averaging window [s] (:func:`make_estimator`).
+    compiled : bool, optional
+        True: the compiled filter (:class:`CompiledUKF`) if numba is there; False:
+        filterpy's, batched (the reference); None (default): compiled unless
+        ``AEOTTS_KERNEL=python`` (module docstring, "Cost").
 
     Raises
     ------
@@ -276,7 +300,7 @@ class UKFEstimator(Estimator):
 
     Attributes
     ----------
-    ukf : filterpy.kalman.UnscentedKalmanFilter
+    ukf : CompiledUKF or filterpy.kalman.UnscentedKalmanFilter
         The filter (x, P, Q, R as in the module docstring).
     decimation : int
         Control periods per estimator step.
