@@ -639,8 +639,9 @@ class FollowUpController(Controller):
         R = self.R
         vref = v if v > v_lo else v_lo
         lp1, lp2 = self.loops
-        p1 = lp1.step(lam1, (v - om[0] * R) / vref, F_N1, w >= 1.0)
-        p2 = lp2.step(lam2, (v - om[1] * R) / vref, F_N2, w >= 1.0)
+        # plain floats (the sensors hand numpy scalars, several times slower in arithmetic)
+        p1 = lp1.step(lam1, (v - float(om[0]) * R) / vref, F_N1, w >= 1.0)
+        p2 = lp2.step(lam2, (v - float(om[1]) * R) / vref, F_N2, w >= 1.0)
         if w < 1.0:
             k = self.p_per_N
             p1 = w * p1 + (1.0 - w) * F1 * k

@@ -645,6 +645,10 @@ class UKFEstimator(Estimator):
         Estimate
             The estimate at time t (on the calls between UKF steps: the last one).
         """
+        # plain floats from here on (the sensors hand numpy scalars, whose arithmetic costs
+        # several times a float's and would reach every field of the Estimate)
+        accel = (float(accel[0]), float(accel[1]))
+        omega = (float(omega[0]), float(omega[1]), float(omega[2]))
         acc = self._acc
         acc[0] += accel[0]
         acc[1] += accel[1]
@@ -715,7 +719,7 @@ class UKFEstimator(Estimator):
                 ukf.x = self._x_save.copy()
                 ukf.P = P_FLOOR.copy()
         if compiled:
-            var_F3 = ukf.var_F3[0]
+            var_F3 = ukf.var_F3[0].item()
         P = ukf.P
         if not (compiled and ok):       # the compiled kernel symmetrises P on success
             P += P.T
