@@ -365,7 +365,7 @@ def _python_targets(F_tol, F_N1, F_N2, v, s1, s2, margin, optimized, tp):
     return [F1, F2, lam1, float(sat1), lam2, float(sat2)]
 
 
-@pytest.mark.skipif(C._targets_kernel(*C._curve_constants(PARAMS.tug_tire)) is None,
+@pytest.mark.skipif(not C.compiled_targets_available(PARAMS),
                     reason="numba is not installed")
 def test_compiled_slip_targets_equal_the_python_code():
     """The compiled distribution and target slips against the Python code they replace, over

@@ -801,6 +801,15 @@ def _targets_kernel(k: np.ndarray, table: np.ndarray):
     return _TARGETS[0] or None
 
 
+def compiled_targets_available(params: Params | None = None) -> bool:
+    """Whether the controllers run the compiled distribution and target slips (numba
+    importable, :func:`_slip_targets` compiled: the first call compiles it, about 1.5 s in a
+    fresh install, 0.1 s from numba's cache later; ``params``: the tug tyre to warm it up
+    on, default the default preset's) and ``AEOTTS_KERNEL`` does not ask for Python."""
+    tp = (params or preset()).tug_tire
+    return jit.compiled_wanted() and _targets_kernel(*_curve_constants(tp)) is not None
+
+
 METHODS: dict[str, tuple[str, str]] = {
     "avg-pi": ("average", "pi"),
     "avg-fuzzy": ("average", "fuzzy"),

@@ -1150,5 +1150,6 @@ def _compiled_kernel():
 
 def compiled_filter_available() -> bool:
     """Whether the estimator can run the compiled filter (numba importable and the kernel
-    compiled; compiles it on the first call)."""
+    compiled; the first call compiles it: about 3 s in a fresh install, 0.4 s from numba's
+    cache later). ``AEOTTS_KERNEL=python`` still selects filterpy's path per estimator."""
     return _compiled_kernel() is not None
