@@ -407,9 +407,10 @@ def test_batched_filter_equals_filterpy(none_runs, braked_run, paper, compiled):
     """Replaying a run's inputs, the estimator with the batched sigma points and models
     (filterpy's, batched, and the compiled kernel) gives what filterpy's stock UKF with the
     per-point fx, hx gives: the same arithmetic in another order, so round-off only.
-    Measured, largest difference over both runs: batched 1e-13 relative; compiled 7e-8 N
-    of Ft at forces of 1e4-1e5 N (the sigma-point weights 10 and −96 amplify the
-    round-off of the sums a hundredfold), 3e-12 m/s of the speeds."""
+    Measured: batched 1e-13 relative; compiled against batched 9e-8 N of Ft on the
+    class C tow (forces up to 1e5 N; the sigma-point weights 10 and −96 amplify the
+    round-off of the sums a hundredfold), 3e-12 m/s of the speeds: far inside
+    rel 1e-9 / abs 1e-6 N, while a wrong term of a model is off by newtons."""
     statics = model.statics(paper)
     for _, rec in (none_runs["class-c"], braked_run):
         a = E.make_estimator(paper, 0.01, statics, compiled=compiled)
