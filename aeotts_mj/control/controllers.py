@@ -802,10 +802,18 @@ def _targets_kernel(k: np.ndarray, table: np.ndarray):
 
 
 def compiled_targets_available(params: Params | None = None) -> bool:
-    """Whether the controllers run the compiled distribution and target slips (numba
-    importable, :func:`_slip_targets` compiled: the first call compiles it, about 1.5 s in a
-    fresh install, 0.1 s from numba's cache later; ``params``: the tug tyre to warm it up
-    on, default the default preset's) and ``AEOTTS_KERNEL`` does not ask for Python."""
+    """Whether the controllers run the compiled distribution and target slips.
+
+    True when numba is importable, :func:`_slip_targets` compiles (the first call compiles
+    it: about 1.5 s in a fresh install, 0.1 s from numba's cache later) and
+    ``AEOTTS_KERNEL`` does not ask for Python.
+
+    Parameters
+    ----------
+    params : Params, optional
+        Its tug tyre is the curve the first compilation runs on (default: the default
+        preset's).
+    """
     tp = (params or preset()).tug_tire
     return jit.compiled_wanted() and _targets_kernel(*_curve_constants(tp)) is not None
 

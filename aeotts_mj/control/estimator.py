@@ -523,7 +523,15 @@ class UKFEstimator(Estimator):
 
     # ---------------------------------------------------------------- models
     def fx(self, x, dt):
-        """Process model (5): the state at the end of a step of length dt from x at its start."""
+        """Process model (5): the state at the end of a step of length dt from x at its start.
+
+        Parameters
+        ----------
+        x : (5,) ndarray
+            State [Ft, ẋ1, ẋ2, x1, x2] at the start of the step [N, m/s, m/s, m, m].
+        dt : float
+            Step length [s].
+        """
         Ft, v1, v2, x1, x2 = x.tolist()
         a1, a2 = self.z1, self.z2
         da = a1 - a2
@@ -540,7 +548,13 @@ class UKFEstimator(Estimator):
         return Ft - self._c1 * (K * (v1 - v2 + w) + self.C * da) + self._c2 * K * da + self.dbar
 
     def hx(self, x):
-        """Measurement model (6): the window-mean accelerations (ẍ1, ẍ2) [m/s²]."""
+        """Measurement model (6): the window-mean accelerations (ẍ1, ẍ2) [m/s²].
+
+        Parameters
+        ----------
+        x : (5,) ndarray
+            State [Ft, ẋ1, ẋ2, x1, x2] at the end of the step [N, m/s, m/s, m, m].
+        """
         Ft, v1, v2, _, _ = x.tolist()
         H = self._mean_H(Ft, v1, v2)
         F3, _ = self._f3(v2 - self._c1 * self.z2)
@@ -556,6 +570,13 @@ class UKFEstimator(Estimator):
             b[0] = K·(ℓ0·θ̇1·dt + ½·Δz·dt²) + C·Δz·dt,   b[1:] = (z1·dt, z2·dt, ½·z1·dt², ½·z2·dt²)
 
         ``tests/test_estimator.py`` checks it against ``fx``.
+
+        Parameters
+        ----------
+        sigmas : (m, 5) ndarray
+            Sigma points, one state per row [N, m/s, m/s, m, m].
+        dt : float
+            Step length [s].
         """
         A, b = self._process_map(dt)
         return sigmas @ A.T + b
@@ -585,6 +606,11 @@ class UKFEstimator(Estimator):
         H̄ = h_F·Ft + h_v·(ẋ1 − ẋ2) + h_0 with h_F = 1 − ½·T·K·a·θ̇1, h_v = −½·T·K; F̄3 is
         the tyre model (3) at each point's aircraft speed (``_f3_many``). Plain floats:
         for 11 points a Python loop is cheaper than a dozen small array operations.
+
+        Parameters
+        ----------
+        sigmas : (m, 5) ndarray
+            Sigma points, one state per row [N, m/s, m/s, m, m].
         """
         rows = sigmas.tolist()
         hF, hv, h0 = self._measurement_map()
@@ -1120,8 +1146,19 @@ class CompiledUKF:
         self._est = estimator
 
     def filter(self, z: np.ndarray) -> bool:
-        """predict + update with measurement z [m/s²]; False (x, P unchanged) on a Cholesky
-        failure, a singular innovation covariance or a non-finite result."""
+        """predict + update with the measurement z.
+
+        Parameters
+        ----------
+        z : (2,) ndarray
+            The measured mean accelerations (ẍ1, ẍ2) of the step [m/s²].
+
+        Returns
+        -------
+        bool
+            True when done; False (x and P unchanged) on a Cholesky failure, a singular
+            innovation covariance or a non-finite result.
+        """
         est = self._est
         c = est._kernel_inputs()
         return _KERNEL[0](self.x, self.P, self.Q, self.R, z, self.Wm, self.Wc, est._A, est._b, c,
