@@ -149,11 +149,19 @@ variants ``consistent-as-published`` and ``consistent``). With the paper's own E
 average split overloads the rear axle and the optimized one wins by 57–76 % in the
 standard condition over five seeds (tests/test_control.py, tests/test_study.py).
 
-Cost: one call of :meth:`FollowUpController.step` is Python floats only (two
+Cost: in Python floats, one call of :meth:`FollowUpController.step` (two
 ``tire.inverse_slip``, one ``tire.peak`` for the optimized distribution, two fuzzy
-surface look-ups): 18 µs (avg-pi) to 26 µs (opt-fuzzy) on the 2-core development machine
-(:func:`measure_step_cost`), 30–50 µs inside a run on a loaded machine; the two
-``tire.inverse_slip`` are two thirds of it.
+surface look-ups) costs 18 µs (avg-pi) to 26 µs (opt-fuzzy) on the 2-core development
+machine (:func:`measure_step_cost`), 30–50 µs inside a run on a loaded machine; the two
+``tire.inverse_slip`` are two thirds of it. The distribution and the two target slips
+therefore run as one numba call (:func:`_slip_targets`: ``adhesion_limits``,
+``distribute_*`` and ``tire.inverse_slip`` on the peak table, the same operations in the
+same order, so bit for bit the same numbers; ``tests/test_control.py``), built on first
+use by :mod:`aeotts_mj.core.compiled` (``@njit(cache=True)``; ``AEOTTS_KERNEL=python``
+or no numba: the Python code, which also takes the speeds and surfaces off the table).
+Measured with timeit on the state of a 3 s standard run (loaded 2-core VM): opt-fuzzy
+29.5 µs a step in Python, 11 µs compiled; the rest is the slip loops and two fuzzy
+surface look-ups of about 1 µs each.
 """
 
 from __future__ import annotations
@@ -162,7 +170,10 @@ import math
 import time
 from typing import Any
 
+import numpy as np
+
 from aeotts_mj.control import fuzzy
+from aeotts_mj.core import compiled as jit
 from aeotts_mj.laws import tire as tire_mod
 from aeotts_mj.control.interface import Command, Controller, Estimate, Measurements, Oracle
 from aeotts_mj.core.params import CONTROLLERS, ParamError, Params, longitudinal_masses
@@ -556,6 +567,10 @@ class FollowUpController(Controller):
         self.v_lo, self.v_hi = float(c.slip_speed_floor), float(c.slip_control_min_speed)
         self.p_max = float(params.brakes.tug_pressure_max)
         self.detail: dict[str, Any] = {}
+        # the compiled distribution and target slips (_slip_targets), on the tyre's peak table
+        self._k, self._lam_table = _curve_constants(self.tp)
+        self._out = np.zeros(6)
+        self.compiled = jit.compiled_wanted() and _targets_kernel(self._k, self._lam_table) is not None
 
     def reset(self) -> None:
         """Clear the slip loops' and the correction's states (done before the brake onset)."""
@@ -600,13 +615,18 @@ class FollowUpController(Controller):
         v = est.v1
         v = v if v > 0.0 else 0.0
         tp = self.tp
-        if self.optimized:
-            F1_max, F2_max, _, _ = adhesion_limits(v, F_N1, F_N2, s1, s2, tp, self.margin)
-            F1, F2 = distribute_optimized(F_tol, F_N1, F_N2, F1_max, F2_max)
-        else:
-            F1, F2 = distribute_average(F_tol)
-        lam1, sat1 = tire_mod.inverse_slip(F1, F_N1, v, tp, s1)
-        lam2, sat2 = tire_mod.inverse_slip(F2, F_N2, v, tp, s2)
+        out = self._out
+        if self.compiled and _TARGETS[0](float(F_tol), float(F_N1), float(F_N2), float(v), float(s1), float(s2),
+                                         self.margin, self.optimized, self._k, self._lam_table, out) == 0:
+            F1, F2, lam1, sat1, lam2, sat2 = out.tolist()
+        else:                           # the reference (and the speeds and surfaces off the table)
+            if self.optimized:
+                F1_max, F2_max, _, _ = adhesion_limits(v, F_N1, F_N2, s1, s2, tp, self.margin)
+                F1, F2 = distribute_optimized(F_tol, F_N1, F_N2, F1_max, F2_max)
+            else:
+                F1, F2 = distribute_average(F_tol)
+            lam1, sat1 = tire_mod.inverse_slip(F1, F_N1, v, tp, s1)
+            lam2, sat2 = tire_mod.inverse_slip(F2, F_N2, v, tp, s2)
         # weight of the slip loop: 1 above v_hi, 0 below v_lo (then the holding torque alone)
         v_lo = self.v_lo
         if v >= self.v_hi:
@@ -619,8 +639,9 @@ class FollowUpController(Controller):
         R = self.R
         vref = v if v > v_lo else v_lo
         lp1, lp2 = self.loops
-        p1 = lp1.step(lam1, (v - om[0] * R) / vref, F_N1, w >= 1.0)
-        p2 = lp2.step(lam2, (v - om[1] * R) / vref, F_N2, w >= 1.0)
+        # plain floats (the sensors hand numpy scalars, several times slower in arithmetic)
+        p1 = lp1.step(lam1, (v - float(om[0]) * R) / vref, F_N1, w >= 1.0)
+        p2 = lp2.step(lam2, (v - float(om[1]) * R) / vref, F_N2, w >= 1.0)
         if w < 1.0:
             k = self.p_per_N
             p1 = w * p1 + (1.0 - w) * F1 * k
@@ -634,6 +655,167 @@ class FollowUpController(Controller):
                        "slip_meas": (lp1.lam_f, lp2.lam_f), "correction": corr}
         return Command(p1, p2, {"slip_target_front": float(lam1), "slip_target_rear": float(lam2),
                                 "required_force_N": F_tol})
+
+
+# ------------------------------------------------ compiled distribution and slips
+_K_NAMES = ("sigma0", "sigma2", "mu_c", "dmu", "v_s", "psi", "kappa", "v_eps", "g_floor",
+            "v_hi", "lv_lo", "dlv", "s_lo", "s_hi", "ds", "ns", "nv", "inverse_tol", "inverse_maxit")
+"""Order of the constant vector of :func:`_slip_targets`: the lumped steady curve of
+``tire._Curve`` (σ0, σ2, μ_c, μ_s − μ_c, v_s, ψ, κ, v_ε, ``tire.G_FLOOR``), the peak
+table's grid (``tire._PeakTable``: v_max, log v_ε, Δlog v, scale range and step, the node
+counts) and the inverse's ``tire.INVERSE_TOL``, ``tire.INVERSE_MAXIT``."""
+
+
+def _curve_constants(tp) -> tuple[np.ndarray, np.ndarray]:
+    """(constant vector in ``_K_NAMES`` order, λ*(log v, scale) table) of the tug tyre's
+    lumped curve and peak table (``tire._table``, built on first use)."""
+    tab = tire_mod._table(tp, "lumped")
+    cv = tab.curve
+    k = np.array([cv.s0, cv.s2, cv.mu_c, cv.dmu, cv.vs, cv.psi, cv.kappa, cv.v_eps, tire_mod.G_FLOOR,
+                  tab.v_hi, tab.lv_lo, tab.dlv, tab.s_lo, tab.s_hi, tab.ds, tab.ns, tire_mod.PEAK_TABLE_NV,
+                  tire_mod.INVERSE_TOL, tire_mod.INVERSE_MAXIT], dtype=float)
+    return k, np.ascontiguousarray(tab.lam, dtype=float)
+
+
+def _curve_mu(lam, v, scale, k):  # pragma: no cover (runs compiled)
+    """μ_b(λ, v, scale) of the lumped steady curve: ``tire._Curve.mu``, line by line."""
+    v_eps, s0 = k[7], k[0]
+    v_ref = v if v > v_eps else v_eps
+    v_r = -lam * v_ref
+    wR = v - lam * v_ref
+    avr = abs(v_r)
+    g = scale * (k[2] + k[3] * math.exp(-abs(v_r / k[4]) ** k[5]))
+    gf = g if g > k[8] else k[8]
+    beta = s0 * avr / gf + k[6] * abs(wR)
+    z = v_r / beta if beta > 0.0 else 0.0
+    return -(s0 * z + k[1] * v_r)
+
+
+def _peak(v, s, k, table):  # pragma: no cover (runs compiled)
+    """(λ*, μ*, on the table) at (v, s): ``tire._PeakTable.peak_scalar`` on the table only."""
+    if v < k[7]:
+        v = k[7]
+    if not (v <= k[9] and k[12] <= s <= k[13]):
+        return 0.0, 0.0, False
+    nv, ns = int(k[16]), int(k[15])
+    x = (math.log(v) - k[10]) / k[11]
+    i = int(x)
+    if i >= nv - 1:
+        i = nv - 2
+    fx = x - i
+    y = (s - k[12]) / k[14]
+    j = int(y)
+    if j >= ns - 1:
+        j = ns - 2
+    fy = y - j
+    a = table[i, j] + fy * (table[i, j + 1] - table[i, j])
+    b = table[i + 1, j] + fy * (table[i + 1, j + 1] - table[i + 1, j])
+    lam = a + fx * (b - a)
+    return lam, _curve_mu(lam, v, s, k), True
+
+
+def _inverse(F, F_n, v, s, k, table):  # pragma: no cover (runs compiled)
+    """(λ, saturated, on the table): ``tire._inverse_scalar`` (Illinois on [0, λ*]), line by line."""
+    if not F > 0.0:
+        return 0.0, False, True
+    v = v if v > k[7] else k[7]
+    lam_pk, mu_pk, ok = _peak(v, s, k, table)
+    if not ok:
+        return 0.0, False, False
+    if not F_n > 0.0:
+        return lam_pk, True, True
+    target = F / F_n
+    if target > mu_pk:
+        return lam_pk, True, True
+    tol = k[17]
+    a, fa = 0.0, -target
+    b, fb = lam_pk, mu_pk - target
+    if fb <= tol:
+        return lam_pk, False, True
+    side = 0
+    c = b
+    for _ in range(int(k[18])):
+        c = (a * fb - b * fa) / (fb - fa)
+        fc = _curve_mu(c, v, s, k) - target
+        if abs(fc) <= tol:
+            break
+        if fc > 0.0:
+            b, fb = c, fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            a, fa = c, fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        if b - a <= tol:
+            c = 0.5 * (a + b)
+            break
+    return c, False, True
+
+
+def _slip_targets(F_tol, F_N1, F_N2, v, s1, s2, margin, optimized, k, table, out):  # pragma: no cover
+    """The distribution and both target slips of :meth:`FollowUpController.step` in one
+    compiled call: ``adhesion_limits`` + ``distribute_optimized`` (or ``distribute_average``)
+    + two ``tire.inverse_slip``, with the same arithmetic (``tests/test_control.py``
+    compares them). out = (F1, F2, λ1, saturated1, λ2, saturated2). Returns 0, or 1 if a
+    speed or surface is off the peak table (the caller then runs the Python code, which
+    maximises the curve directly there)."""
+    if optimized:
+        lam1, mu1, ok1 = _peak(v, s1, k, table)
+        if s2 == s1:
+            mu2, ok2 = mu1, ok1
+        else:
+            lam2, mu2, ok2 = _peak(v, s2, k, table)
+        if not (ok1 and ok2):
+            return 1
+        F1, F2 = distribute_optimized(F_tol, F_N1, F_N2, margin * mu1 * max(F_N1, 0.0),
+                                      margin * mu2 * max(F_N2, 0.0))
+    else:
+        F1, F2 = distribute_average(F_tol)
+    l1, t1, ok1 = _inverse(F1, F_N1, v, s1, k, table)
+    l2, t2, ok2 = _inverse(F2, F_N2, v, s2, k, table)
+    if not (ok1 and ok2):
+        return 1
+    out[0] = F1
+    out[1] = F2
+    out[2] = l1
+    out[3] = 1.0 if t1 else 0.0
+    out[4] = l2
+    out[5] = 1.0 if t2 else 0.0
+    return 0
+
+
+_TARGETS = [None]         # the compiled _slip_targets once built (None before, or if it cannot be)
+
+
+def _targets_kernel(k: np.ndarray, table: np.ndarray):
+    """:func:`_slip_targets` compiled (``core.compiled.compile_kernel``; the first call
+    compiles it on a problem of the curve ``k``, ``table``), or None."""
+    if _TARGETS[0] is None:
+        _TARGETS[0] = jit.compile_kernel(
+            "controller slip targets", _slip_targets,
+            (1.0e4, 1.0e5, 1.0e5, 8.0, 1.0, 1.0, 0.95, True, k, table, np.zeros(6)),
+            jitable=(_curve_mu, _peak, _inverse, distribute_optimized, distribute_average)) or False
+    return _TARGETS[0] or None
+
+
+def compiled_targets_available(params: Params | None = None) -> bool:
+    """Whether the controllers run the compiled distribution and target slips.
+
+    True when numba is importable, :func:`_slip_targets` compiles (the first call compiles
+    it: about 1.5 s in a fresh install, 0.1 s from numba's cache later) and
+    ``AEOTTS_KERNEL`` does not ask for Python.
+
+    Parameters
+    ----------
+    params : Params, optional
+        Its tug tyre is the curve the first compilation runs on (default: the default
+        preset's).
+    """
+    tp = (params or preset()).tug_tire
+    return jit.compiled_wanted() and _targets_kernel(*_curve_constants(tp)) is not None
 
 
 METHODS: dict[str, tuple[str, str]] = {

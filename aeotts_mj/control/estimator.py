@@ -207,13 +207,31 @@ on by the accelerometers. Anything else raises :class:`params.ParamError`.
 Cost (``aeotts bench`` measures it: ``components.estimator_step_us``)
 --------------------------------------------------------------------
 filterpy's UKF loops over the 11 sigma points in Python: it calls fx and hx once per
-point and builds the sigma points row by row. The filter used here is filterpy's with
-those loops batched (:func:`_filter_classes`): (5) and the H̄ part of (6) are affine in the
-state within one contact state of the clamp, so all points go through one matrix product;
-only the tyre model (3) is evaluated per point, in one loop of plain floats. The result is
-filterpy's to round-off (``tests/test_estimator.py`` runs the two side by side). Measured
-on this machine: 240 µs a step with the per-point models, 105–115 µs batched, of which
-filterpy's sigma points, unscented transforms and update algebra are about 60 µs.
+point and builds the sigma points row by row. Two implementations of the same filter are
+here, selected by ``UKFEstimator(..., compiled=)`` (default: compiled unless
+``AEOTTS_KERNEL=python``, :mod:`aeotts_mj.core.compiled`):
+
+* **compiled** (:class:`CompiledUKF`): one numba call per step (:func:`_ukf_kernel`)
+  does what the batched filterpy filter does, the noise R[1, 1] from the tyre model's
+  slope and the symmetrisation of P included, in plain loops over the 11 points with no
+  allocation in Python; the tyre model (3) is :func:`_tyre_mean`, ``_f3_many``'s loop
+  body for one speed (bit for bit, tested). Built on first use with ``@njit(cache=True)``:
+  about 3 s of compilation in the first process after an install or a change of this
+  file, 0.4 s to load from numba's cache in later ones. Without numba (or if it fails to
+  compile) one line on standard error, and the batched filter runs.
+* **batched filterpy** (:func:`_filter_classes`), the reference: filterpy's filter with
+  its per-point loops batched: (5) and the H̄ part of (6) are affine in the state within
+  one contact state of the clamp, so all points go through one matrix product; only the
+  tyre model (3) is evaluated per point, in one loop of plain floats.
+
+Both are filterpy's stock filter to round-off (``tests/test_estimator.py`` runs them side
+by side). The compiled sums run in another order than numpy's BLAS calls; the sigma-point
+weights (10 and −96) amplify that round-off: replaying a 3 s opt-fuzzy run, the compiled
+Ft is within 7e-8 N of the batched one (2e-11 of its range), the speeds within 3e-12 m/s;
+in the closed loop of that run the recorded forces differ by at most 8e-7 N. Measured
+with timeit on the state of a 3 s standard opt-fuzzy run (2-core AMD EPYC VM, loaded):
+batched 170–175 µs a step, compiled 21–23 µs, most of it the Python of :meth:`step`
+around the call (the kernel itself is 3–4 µs).
 """
 
 from __future__ import annotations
@@ -224,11 +242,12 @@ from dataclasses import replace
 import numpy as np
 
 from aeotts_mj.control.interface import Estimate, Estimator
+from aeotts_mj.core import compiled as jit
 from aeotts_mj.core.params import ESTIMATOR_MIN_RATE, G, ParamError, Params, longitudinal_masses
 from aeotts_mj.laws.lugre import bristle_beta, bristle_update_mean, stribeck_g
 from aeotts_mj.laws.sensors import accel_delay as accel_delay_of, accel_noise_std
 
-__all__ = ["Estimate", "UKFEstimator", "make_estimator", "MIN_RATE"]
+__all__ = ["Estimate", "UKFEstimator", "make_estimator", "MIN_RATE", "CompiledUKF", "compiled_filter_available"]
 
 # ------------------------------------------------------------------ constants
 # The tuning of the filter (process noise, model error, covariance matching, lock
@@ -267,6 +286,12 @@ class UKFEstimator(Estimator):
         Control period [s]: the interval between calls of :meth:`step`.
     statics : model.Statics
         Static loads of the parameter set (tyre loads, clamp precompressions).
+    accel_delay : float, optional
+        Lag of the accelerometers' averaging window [s] (:func:`make_estimator`).
+    compiled : bool, optional
+        True: the compiled filter (:class:`CompiledUKF`) if numba is there; False:
+        filterpy's, batched (the reference); None (default): compiled unless
+        ``AEOTTS_KERNEL=python`` (module docstring, "Cost").
 
     Raises
     ------
@@ -276,7 +301,7 @@ class UKFEstimator(Estimator):
 
     Attributes
     ----------
-    ukf : filterpy.kalman.UnscentedKalmanFilter
+    ukf : CompiledUKF or filterpy.kalman.UnscentedKalmanFilter
         The filter (x, P, Q, R as in the module docstring).
     decimation : int
         Control periods per estimator step.
@@ -288,7 +313,8 @@ class UKFEstimator(Estimator):
         Estimator steps run.
     """
 
-    def __init__(self, params: Params, period: float, statics, accel_delay: float | None = None):
+    def __init__(self, params: Params, period: float, statics, accel_delay: float | None = None,
+                 compiled: bool | None = None):
         ep = params.estimator
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
             raise ParamError(f"estimator: the control period must be a positive number of seconds, got {period!r}")
@@ -361,11 +387,16 @@ class UKFEstimator(Estimator):
         q_x = ep.position_process_std ** 2 * T
         self.Q = np.diag([self.Q_F_clamped, q_v, q_v, q_x, q_x])
         self.R = np.diag([self._var_a1, self.sa ** 2])
-        # filter
-        points_cls, ukf_cls = _filter_classes()
-        points = points_cls(5, alpha=ep.alpha, beta=ep.beta, kappa=ep.kappa, sqrt_method=_chol_upper)
-        ukf = ukf_cls(dim_x=5, dim_z=2, dt=T, hx=self.hx, fx=self.fx, points=points, sqrt_fn=_chol_upper)
-        ukf.fx_batch, ukf.hx_batch, ukf.inv = self.fx_batch, self.hx_batch, _inv2
+        # filter: the compiled one (numba) or filterpy's, batched (``compiled``, module docstring "Cost")
+        if compiled is None:
+            compiled = jit.compiled_wanted()
+        if compiled and _compiled_kernel() is not None:
+            ukf = CompiledUKF(ep.alpha, ep.beta, ep.kappa, self)
+        else:
+            points_cls, ukf_cls = _filter_classes()
+            points = points_cls(5, alpha=ep.alpha, beta=ep.beta, kappa=ep.kappa, sqrt_method=_chol_upper)
+            ukf = ukf_cls(dim_x=5, dim_z=2, dt=T, hx=self.hx, fx=self.fx, points=points, sqrt_fn=_chol_upper)
+            ukf.fx_batch, ukf.hx_batch, ukf.inv = self.fx_batch, self.hx_batch, _inv2
         # the affine form of (5) and (6) for a batch of sigma points in one contact state
         self._A = np.eye(5)
         self._b = np.zeros(5)
@@ -385,6 +416,13 @@ class UKFEstimator(Estimator):
         self._lock_speed = ep.lock_speed
         self._adapt_b = min(1.0, T / ep.adapt_time) if ep.adapt_time > 0.0 else 0.0
         self._m_nu = self._m_S = self._var_a1
+        # the coefficients of the compiled kernel (_KERNEL_INPUTS); the constant ones set here,
+        # λ + n as filterpy forms it (λ = α²·(n + κ) − n, then + n)
+        self._kc = np.zeros(len(_KERNEL_INPUTS))
+        self._kc[[0, 5, 6, 9, 10, 11, 12, 15, 16, 17, 18, 22, 23, 24, 25, 26, 27, 28, 29, 30]] = (
+            (ep.alpha ** 2 * (5 + ep.kappa) - 5) + 5, self.m1, self.m2, self._s0, self._s1, self._s2, T,
+            self._muc, self._dmu, self._ivs, self._psi, _SLOPE_DV, self._sd_vr, self._f3_rel,
+            self.sa ** 2, *np.diag(P_JITTER).tolist())
         # inputs of the current step, read by fx and hx (plain floats)
         self.F12 = 0.0            # F1 + F2 [N]
         self.dbar = 0.0           # step mean of δ [N]
@@ -473,7 +511,15 @@ class UKFEstimator(Estimator):
 
     # ---------------------------------------------------------------- models
     def fx(self, x, dt):
-        """Process model (5): the state at the end of a step of length dt from x at its start."""
+        """Process model (5): the state at the end of a step of length dt from x at its start.
+
+        Parameters
+        ----------
+        x : (5,) ndarray
+            State [Ft, ẋ1, ẋ2, x1, x2] at the start of the step [N, m/s, m/s, m, m].
+        dt : float
+            Step length [s].
+        """
         Ft, v1, v2, x1, x2 = x.tolist()
         a1, a2 = self.z1, self.z2
         da = a1 - a2
@@ -490,7 +536,13 @@ class UKFEstimator(Estimator):
         return Ft - self._c1 * (K * (v1 - v2 + w) + self.C * da) + self._c2 * K * da + self.dbar
 
     def hx(self, x):
-        """Measurement model (6): the window-mean accelerations (ẍ1, ẍ2) [m/s²]."""
+        """Measurement model (6): the window-mean accelerations (ẍ1, ẍ2) [m/s²].
+
+        Parameters
+        ----------
+        x : (5,) ndarray
+            State [Ft, ẋ1, ẋ2, x1, x2] at the end of the step [N, m/s, m/s, m, m].
+        """
         Ft, v1, v2, _, _ = x.tolist()
         H = self._mean_H(Ft, v1, v2)
         F3, _ = self._f3(v2 - self._c1 * self.z2)
@@ -506,7 +558,19 @@ class UKFEstimator(Estimator):
             b[0] = K·(ℓ0·θ̇1·dt + ½·Δz·dt²) + C·Δz·dt,   b[1:] = (z1·dt, z2·dt, ½·z1·dt², ½·z2·dt²)
 
         ``tests/test_estimator.py`` checks it against ``fx``.
+
+        Parameters
+        ----------
+        sigmas : (m, 5) ndarray
+            Sigma points, one state per row [N, m/s, m/s, m, m].
+        dt : float
+            Step length [s].
         """
+        A, b = self._process_map(dt)
+        return sigmas @ A.T + b
+
+    def _process_map(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(A, b) of ``fx_batch`` for a step of length dt [s] (filled in place, returned)."""
         K, w0 = self._clamp(0.0)
         a1, a2 = self.z1, self.z2
         da = a1 - a2
@@ -521,7 +585,7 @@ class UKFEstimator(Estimator):
         b[2] = a2 * dt
         b[3] = 0.5 * a1 * dt * dt
         b[4] = 0.5 * a2 * dt * dt
-        return sigmas @ A.T + b
+        return A, b
 
     def hx_batch(self, sigmas: np.ndarray) -> np.ndarray:
         """(6) for all sigma points at once: ``hx`` row by row.
@@ -530,21 +594,44 @@ class UKFEstimator(Estimator):
         H̄ = h_F·Ft + h_v·(ẋ1 − ẋ2) + h_0 with h_F = 1 − ½·T·K·a·θ̇1, h_v = −½·T·K; F̄3 is
         the tyre model (3) at each point's aircraft speed (``_f3_many``). Plain floats:
         for 11 points a Python loop is cheaper than a dozen small array operations.
+
+        Parameters
+        ----------
+        sigmas : (m, 5) ndarray
+            Sigma points, one state per row [N, m/s, m/s, m, m].
         """
         rows = sigmas.tolist()
-        K, w0 = self._clamp(0.0)
-        da = self.z1 - self.z2
-        c1 = self._c1
-        hF = 1.0 - c1 * K * self._rz[0] * self.pitch_rate
-        hv = -c1 * K
-        h0 = -c1 * (K * w0 + self.C * da) + self._c2 * K * da + self.dbar
-        F3 = self._f3_many([r[2] for r in rows], c1 * self.z2)
+        hF, hv, h0 = self._measurement_map()
+        F3 = self._f3_many([r[2] for r in rows], self._c1 * self.z2)
         F12, m1, m2 = self.F12, self.m1, self.m2
         out = []
         for (Ft, v1, v2, _, _), f3 in zip(rows, F3):
             H = hF * Ft + hv * (v1 - v2) + h0
             out.append(((-H - F12) / m1, (H - f3) / m2))
         return np.array(out)
+
+    def _measurement_map(self) -> tuple[float, float, float]:
+        """(h_F [-], h_v [N·s/m], h_0 [N]) of ``hx_batch``: H̄ = h_F·Ft + h_v·(ẋ1 − ẋ2) + h_0."""
+        K, w0 = self._clamp(0.0)
+        da = self.z1 - self.z2
+        c1 = self._c1
+        hF = 1.0 - c1 * K * self._rz[0] * self.pitch_rate
+        hv = -c1 * K
+        h0 = -c1 * (K * w0 + self.C * da) + self._c2 * K * da + self.dbar
+        return hF, hv, h0
+
+    def _kernel_inputs(self) -> np.ndarray:
+        """The step's coefficient vector of :func:`_ukf_kernel` (``_KERNEL_INPUTS`` order),
+        filled in place: the process map, the measurement map and the tyre model (3)."""
+        self._process_map(self.T)
+        hF, hv, h0 = self._measurement_map()
+        wR = self.wR3
+        c = self._kc
+        c[1:5] = (hF, hv, h0, self.F12)
+        c[7:9] = (self._c1 * self.z2, wR)
+        c[13:15] = (self.zb, self.scale3)
+        c[19:22] = (self._kap * abs(wR), -self.N3, (self.T - self._c1) * self.z2)
+        return c
 
     def step(self, t, accel, omega, normal_loads, tug_brake_torques, scales, braking) -> Estimate:
         """One control period: take its measurements and, every ``decimation`` calls, run the UKF.
@@ -572,6 +659,10 @@ class UKFEstimator(Estimator):
         Estimate
             The estimate at time t (on the calls between UKF steps: the last one).
         """
+        # plain floats from here on (the sensors hand numpy scalars, whose arithmetic costs
+        # several times a float's and would reach every field of the Estimate)
+        accel = (float(accel[0]), float(accel[1]))
+        omega = (float(omega[0]), float(omega[1]), float(omega[2]))
         acc = self._acc
         acc[0] += accel[0]
         acc[1] += accel[1]
@@ -620,11 +711,13 @@ class UKFEstimator(Estimator):
             Q[0, 0] = q if q < self.Q_F_lifted else self.Q_F_lifted
         else:
             Q[0, 0] = self.Q_F_lifted
-        v2m = ukf.x[2].item() + (T - self._c1) * z2
-        F3c, Fp, Fm = self._f3_many([v2m, v2m + _SLOPE_DV, v2m - _SLOPE_DV], 0.0)
-        var_F3 = ((Fp - Fm) / (2.0 * _SLOPE_DV) * self._sd_vr) ** 2 + (self._f3_rel * F3c) ** 2
         R[0, 0] = self._var_a1 + (var1 + var2) / (self.m1 * self.m1)
-        R[1, 1] = self.sa ** 2 + var_F3 / (self.m2 * self.m2)
+        compiled = type(ukf) is CompiledUKF
+        if not compiled:        # the compiled kernel does this part itself (R[1, 1], var_F3)
+            v2m = ukf.x[2].item() + (T - self._c1) * z2
+            F3c, Fp, Fm = self._f3_many([v2m, v2m + _SLOPE_DV, v2m - _SLOPE_DV], 0.0)
+            var_F3 = ((Fp - Fm) / (2.0 * _SLOPE_DV) * self._sd_vr) ** 2 + (self._f3_rel * F3c) ** 2
+            R[1, 1] = self.sa ** 2 + var_F3 / (self.m2 * self.m2)
         # ---- the UKF step
         zv = self._zvec
         zv[0], zv[1] = z1, z2
@@ -639,10 +732,13 @@ class UKFEstimator(Estimator):
                 self.cholesky_resets += 1
                 ukf.x = self._x_save.copy()
                 ukf.P = P_FLOOR.copy()
+        if compiled:
+            var_F3 = ukf.var_F3[0].item()
         P = ukf.P
-        P += P.T
-        P *= 0.5
-        P += P_JITTER
+        if not (compiled and ok):       # the compiled kernel symmetrises P on success
+            P += P.T
+            P *= 0.5
+            P += P_JITTER
         if ok and self._adapt_time > 0.0:
             b = self._adapt_b
             self._m_nu += b * (ukf.y[0].item() ** 2 - self._m_nu)
@@ -651,7 +747,10 @@ class UKFEstimator(Estimator):
         # ---- outputs and the observers' states
         Ft, v1, v2, x1, x2 = ukf.x.tolist()
         H_mean = self._mean_H(Ft, v1, v2)
-        F3_model, zb = self._f3(v2 - self._c1 * z2)
+        if compiled:
+            F3_model, zb = _TYRE[0](self._kc, v2 - self._c1 * z2)
+        else:
+            F3_model, zb = self._f3(v2 - self._c1 * z2)
         self.zb = zb if math.isfinite(zb) else 0.0
         var_acc = (self.m2 * self.sa) ** 2 + P[0, 0].item()
         w = var_F3 / (var_F3 + var_acc)
@@ -671,6 +770,8 @@ class UKFEstimator(Estimator):
     def _filter(self, z: np.ndarray) -> bool:
         """predict + update; False on a Cholesky failure or a non-finite result."""
         ukf = self.ukf
+        if type(ukf) is CompiledUKF:
+            return ukf.filter(z)
         try:
             ukf.predict()
             ukf.update(z)
@@ -769,7 +870,8 @@ def _chol_upper(M: np.ndarray) -> np.ndarray:
     return np.linalg.cholesky(M).T
 
 
-def make_estimator(params: Params, period: float, statics, accel_delay: float | None = None) -> UKFEstimator:
+def make_estimator(params: Params, period: float, statics, accel_delay: float | None = None,
+                   compiled: bool | None = None) -> UKFEstimator:
     """The estimator of a run (``sim.Simulation``'s default ``estimator_factory``).
 
     Parameters
@@ -782,5 +884,297 @@ def make_estimator(params: Params, period: float, statics, accel_delay: float | 
         Lag of the accelerometers' averaging window behind the step [s]; default
         ``sensors.accel_delay`` (the MuJoCo simulation's); 0 for a continuous-time plant
         (the analytic model).
+    compiled : bool, optional
+        True: the compiled filter (:class:`CompiledUKF`) if numba is there; False:
+        filterpy's, batched; None (default): compiled unless the environment variable
+        ``AEOTTS_KERNEL`` is ``python``.
     """
-    return UKFEstimator(params, period, statics, accel_delay)
+    return UKFEstimator(params, period, statics, accel_delay, compiled)
+
+
+# ------------------------------------------------------------ the compiled filter
+_KERNEL_INPUTS = ("lam_n", "hF", "hv", "h0", "F12", "m1", "m2", "shift", "wR", "s0", "s1", "s2",
+                  "T", "z0", "scale", "mu_c", "dmu", "inv_vs", "psi", "kappa_wR", "minus_N3",
+                  "v2_shift_R", "slope_dv", "sd_vr", "f3_rel", "var_a2",
+                  "jitter_F", "jitter_v1", "jitter_v2", "jitter_x1", "jitter_x2")
+"""Order of the coefficient vector of :func:`_ukf_kernel`: λ + n of the sigma points, the
+measurement map (``_measurement_map``), F1 + F2, the masses, the speed shift c1·z2 of (6),
+the tyre model (3): ω3·R2, σ0, σ1, σ2, T, z0, scale, μ_c, μ_s − μ_c, 1/v_s, ψ, κ·|ω3·R2| and
+−N̄3 (``_f3_many``'s names); for R[1, 1] the speed shift (T − c1)·z2 of the slope's speed,
+``_SLOPE_DV``, R2·σ_ω/√2, ``f3_model_rel_std`` and σ_a²; the diagonal of :data:`P_JITTER`."""
+
+KERNEL_OK, KERNEL_CHOLESKY, KERNEL_SINGULAR, KERNEL_NONFINITE = 0, 1, 2, 3
+"""Return codes of :func:`_ukf_kernel`: done; a sigma-point Cholesky failed; the
+innovation covariance is singular; the result is not finite (x and P then unchanged)."""
+
+
+def _tyre_mean(c, v2):  # pragma: no cover (runs compiled)
+    """(F̄3 [N], z(T) [m]) of the tyre model (3) at the mean aircraft speed v2 [m/s], with the
+    step's constants in the kernel's coefficient vector c: ``_f3_many``'s loop body, line by
+    line, for one speed (compiled; ``tests/test_estimator.py`` compares the two)."""
+    wR, s0, s1, s2, T, z0 = c[8], c[9], c[10], c[11], c[12], c[13]
+    sc, muc, dmu, ivs, psi, kwr, m_N3 = c[14], c[15], c[16], c[17], c[18], c[19], c[20]
+    vr = wR - v2
+    avr = abs(vr)
+    if psi == 0.5:
+        e = math.exp(-math.sqrt(avr * ivs))
+    else:
+        e = math.exp(-((avr * ivs) ** psi))
+    g = sc * (muc + dmu * e)
+    if g < 1e-12:
+        g = 1e-12
+    beta = s0 * avr / g + kwr
+    y = beta * T
+    if y > 1e-9:
+        zss = vr / beta
+        zT = zss + (z0 - zss) * math.exp(-y)
+        zbar = zss + (z0 - zss) * (-math.expm1(-y) / y)
+    else:
+        zT = z0 + vr * T
+        zbar = z0 + 0.5 * vr * T
+    return m_N3 * (s0 * zbar + s1 * (zT - z0) / T + s2 * vr), zT
+
+
+def _ukf_kernel(x, P, Q, R, z, Wm, Wc, A, b, c, y_out, S_out, var_out):  # pragma: no cover (runs compiled)
+    """One UKF step, predict and update, of ``BatchedUKF`` in one compiled call.
+
+    The same algorithm as filterpy's ``predict`` + ``update`` with this module's models:
+    Merwe sigma points from the lower Cholesky factor of (λ + n)·P, the process map
+    x ↦ A·x + b (``fx_batch``), the unscented transform plus Q, the prior re-sampled,
+    the measurement model (6) with the tyre model (3) at every point (``hx_batch``, the
+    arithmetic of ``_f3_many`` line by line), the unscented transform plus R, the closed
+    2 × 2 inverse, the cross variance, gain and update. Plain loops over the 11 points:
+    the sums run in another order than numpy's BLAS calls, so the result is filterpy's to
+    round-off (``tests/test_estimator.py``). Before the filter it sets R[1, 1] from the
+    tyre model's slope (``step``'s noise of this step; var_out[0] gets var_F3 [N²]); x and
+    P are overwritten only on success, P then symmetrised with :data:`P_JITTER` added;
+    y_out, S_out get the innovation and its covariance. Returns a ``KERNEL_*`` code.
+    """
+    n = 5
+    m = 2 * n + 1
+    lam_n = c[0]
+    # ---- R[1, 1]: the accelerometer's and the tyre model's variance (step(), "noise")
+    v2m = x[2] + c[21]
+    dv = c[22]
+    F3c = _tyre_mean(c, v2m)[0]
+    Fp = _tyre_mean(c, v2m + dv)[0]
+    Fm = _tyre_mean(c, v2m - dv)[0]
+    var_F3 = ((Fp - Fm) / (2.0 * dv) * c[23]) ** 2 + (c[24] * F3c) ** 2
+    var_out[0] = var_F3
+    R[1, 1] = c[25] + var_F3 / (c[6] * c[6])
+    L = np.zeros((n, n))
+    sig = np.empty((m, n))
+    sf = np.empty((m, n))
+    xm = np.empty(n)
+    Pp = np.empty((n, n))
+    # ---- sigma points of (x, P)
+    for j in range(n):
+        s = lam_n * P[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return 1
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            t = lam_n * P[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+    for j in range(n):
+        sig[0, j] = x[j]
+        for k in range(n):
+            sig[1 + k, j] = x[j] + L[j, k]
+            sig[1 + n + k, j] = x[j] - L[j, k]
+    # ---- process model and the prior
+    for i in range(m):
+        for r in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += sig[i, j] * A[r, j]
+            sf[i, r] = acc + b[r]
+    for j in range(n):
+        acc = 0.0
+        for i in range(m):
+            acc += Wm[i] * sf[i, j]
+        xm[j] = acc
+    for r in range(n):
+        for q in range(n):
+            acc = 0.0
+            for i in range(m):
+                acc += Wc[i] * (sf[i, r] - xm[r]) * (sf[i, q] - xm[q])
+            Pp[r, q] = acc + Q[r, q]
+    # ---- the prior re-sampled (filterpy's predict does so)
+    L[:, :] = 0.0
+    for j in range(n):
+        s = lam_n * Pp[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return 1
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            t = lam_n * Pp[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+    for j in range(n):
+        sig[0, j] = xm[j]
+        for k in range(n):
+            sig[1 + k, j] = xm[j] + L[j, k]
+            sig[1 + n + k, j] = xm[j] - L[j, k]
+    # ---- measurement model (6) with the tyre model (3) at each point
+    hF, hv, h0, F12, m1, m2, shift = c[1], c[2], c[3], c[4], c[5], c[6], c[7]
+    hz = np.empty((m, 2))
+    for i in range(m):
+        Ft, v1, v2 = sig[i, 0], sig[i, 1], sig[i, 2]
+        H = hF * Ft + hv * (v1 - v2) + h0
+        f3 = _tyre_mean(c, v2 - shift)[0]
+        hz[i, 0] = (-H - F12) / m1
+        hz[i, 1] = (H - f3) / m2
+    zp0 = 0.0
+    zp1 = 0.0
+    for i in range(m):
+        zp0 += Wm[i] * hz[i, 0]
+        zp1 += Wm[i] * hz[i, 1]
+    S00 = R[0, 0]
+    S01 = R[0, 1]
+    S10 = R[1, 0]
+    S11 = R[1, 1]
+    a00 = a01 = a11 = 0.0
+    for i in range(m):
+        d0 = hz[i, 0] - zp0
+        d1 = hz[i, 1] - zp1
+        a00 += Wc[i] * d0 * d0
+        a01 += Wc[i] * d0 * d1
+        a11 += Wc[i] * d1 * d1
+    S00 += a00
+    S01 += a01
+    S10 += a01
+    S11 += a11
+    det = S00 * S11 - S01 * S10
+    if not (det != 0.0 and math.isfinite(det)):
+        return 2
+    i00, i01, i10, i11 = S11 / det, -S01 / det, -S10 / det, S00 / det
+    # ---- cross variance, gain, update
+    y0 = z[0] - zp0
+    y1 = z[1] - zp1
+    K = np.empty((n, 2))
+    xn = np.empty(n)
+    for r in range(n):
+        p0 = 0.0
+        p1 = 0.0
+        for i in range(m):
+            w = Wc[i] * (sig[i, r] - xm[r])
+            p0 += w * (hz[i, 0] - zp0)
+            p1 += w * (hz[i, 1] - zp1)
+        K[r, 0] = p0 * i00 + p1 * i10
+        K[r, 1] = p0 * i01 + p1 * i11
+        xn[r] = xm[r] + (K[r, 0] * y0 + K[r, 1] * y1)
+    ok = True
+    for r in range(n):
+        ks0 = K[r, 0] * S00 + K[r, 1] * S10      # (K·S)[r]
+        ks1 = K[r, 0] * S01 + K[r, 1] * S11
+        for q in range(n):
+            Pp[r, q] -= ks0 * K[q, 0] + ks1 * K[q, 1]
+            if not math.isfinite(Pp[r, q]):
+                ok = False
+        if not math.isfinite(xn[r]):
+            ok = False
+    if not ok:
+        return 3
+    # commit, P symmetrised and P_JITTER added (as step() does on filterpy's path)
+    for r in range(n):
+        x[r] = xn[r]
+        for q in range(n):
+            P[r, q] = (Pp[r, q] + Pp[q, r]) * 0.5
+        P[r, r] += c[26 + r]
+    y_out[0] = y0
+    y_out[1] = y1
+    S_out[0, 0] = S00
+    S_out[0, 1] = S01
+    S_out[1, 0] = S10
+    S_out[1, 1] = S11
+    return 0
+
+
+class CompiledUKF:
+    """The UKF of :class:`UKFEstimator` as one compiled call a step (:func:`_ukf_kernel`).
+
+    It holds what the estimator reads of filterpy's filter (x, P, Q, R, the innovation y
+    and its covariance S, the weights Wm, Wc of filterpy's Merwe sigma points) and runs
+    predict and update together in :meth:`filter`, with no per-step allocation in Python.
+
+    Parameters
+    ----------
+    alpha, beta, kappa : float
+        Merwe's sigma-point parameters (``EstimatorParams``).
+    estimator : UKFEstimator
+        The owner: its ``_kernel_inputs()`` gives the step's coefficients, its ``_A``, ``_b``
+        the process map. The compiled kernel itself is looked up at each call (module
+        state, not copied with the filter).
+    """
+
+    def __init__(self, alpha: float, beta: float, kappa: float, estimator):
+        n = 5
+        lambda_ = alpha ** 2 * (n + kappa) - n           # filterpy's _compute_weights
+        cw = 0.5 / (n + lambda_)
+        self.Wc = np.full(2 * n + 1, cw)
+        self.Wm = np.full(2 * n + 1, cw)
+        self.Wc[0] = lambda_ / (n + lambda_) + (1 - alpha ** 2 + beta)
+        self.Wm[0] = lambda_ / (n + lambda_)
+        self.x = np.zeros(n)
+        self.P = np.eye(n)
+        self.Q = np.eye(n)
+        self.R = np.eye(2)
+        self.y = np.zeros(2)
+        self.S = np.zeros((2, 2))
+        self.var_F3 = np.zeros(1)        # the tyre model's variance of the step [N²]
+        self._est = estimator
+
+    def filter(self, z: np.ndarray) -> bool:
+        """predict + update with the measurement z.
+
+        Parameters
+        ----------
+        z : (2,) ndarray
+            The measured mean accelerations (ẍ1, ẍ2) of the step [m/s²].
+
+        Returns
+        -------
+        bool
+            True when done; False (x and P unchanged) on a Cholesky failure, a singular
+            innovation covariance or a non-finite result.
+        """
+        est = self._est
+        c = est._kernel_inputs()
+        return _KERNEL[0](self.x, self.P, self.Q, self.R, z, self.Wm, self.Wc, est._A, est._b, c,
+                          self.y, self.S, self.var_F3) == KERNEL_OK
+
+
+_KERNEL = [None]          # the compiled kernel once built; False if it could not be
+_TYRE = [None]            # _tyre_mean compiled, for the calls from Python
+
+
+def _compiled_kernel():
+    """:func:`_ukf_kernel` compiled (``core.compiled.compile_kernel``), or None, with one
+    line on standard error, if numba is missing or the compilation fails (the estimator
+    then runs filterpy's batched filter)."""
+    if _KERNEL[0] is None:
+        Pd = np.eye(5)
+        c = np.ones(len(_KERNEL_INPUTS))
+        fn = jit.compile_kernel("UKF", _ukf_kernel,
+                                (np.zeros(5), Pd, Pd, np.eye(2), np.zeros(2), np.full(11, 0.1),
+                                 np.full(11, 0.1), Pd, np.zeros(5), c, np.zeros(2), np.zeros((2, 2)),
+                                 np.zeros(1)), jitable=(_tyre_mean,))
+        tyre = jit.compile_kernel("UKF tyre model", _tyre_mean, (c, 0.5)) if fn is not None else None
+        _KERNEL[0], _TYRE[0] = (fn, tyre) if tyre is not None else (False, None)
+    return _KERNEL[0] or None
+
+
+def compiled_filter_available() -> bool:
+    """Whether the estimator can run the compiled filter (numba importable and the kernel
+    compiled; the first call compiles it: about 3 s in a fresh install, 0.4 s from numba's
+    cache later). ``AEOTTS_KERNEL=python`` still selects filterpy's path per estimator."""
+    return _compiled_kernel() is not None
