@@ -330,44 +330,6 @@ class SensorParams:
                                      check="nonnegative")
 
 
-# ----------------------------------------------------------------------- sensing
-@dataclass(frozen=True)
-class SensingParams:
-    """What the tug's computer receives each control period: the sensing model (docs/sensing.md).
-
-    ``oracle`` is the paper's assumption: the estimator and the controllers are also given
-    every tyre's true normal load and the true surface friction scale (the paper's
-    inputs u; its wet case is a known μ). ``onboard`` gives only what a towbarless tug of
-    the TaxiBot class can measure on itself: its wheel speeds, the two accelerometers
-    (the tug's, and the one on the clamp that holds the nose wheel), its brake pressures
-    and the torques derived from them, with noise, and, where switched on, a clamp load
-    cell, its axles' deflection and a data link from the aircraft. Loads and friction are
-    then estimated (control/loads.py, control/friction.py).
-    """
-
-    model: str = P("oracle", "-", "chosen: 'oracle' (the paper's known loads and μ) or 'onboard' (only what the "
-                   "tug measures); the paper's tables are oracle", check="choice:oracle|onboard")
-    brake_pressure_noise_std: float = P(3.75e4, "Pa", "chosen: a brake-line pressure transducer of 0.25 % of "
-                                        "its 150 bar full scale (industrial thin-film transducers: 0.1-0.5 % FS); "
-                                        "onboard only", check="nonnegative", bounds=(0.0, 1.0e7))
-    clamp_load_cell: bool = P(False, "-", "chosen: a load cell in the clamp measuring the force on the nose wheel "
-                              "along the tug's axis (TaxiBot-class tugs sense the nose-wheel forces); onboard only",
-                              check="bool")
-    load_cell_noise_std: float = P(500.0, "N", "chosen: 0.25 % of a 200 kN cell's full scale", check="nonnegative",
-                                   bounds=(0.0, 1.0e6))
-    axle_deflection: bool = P(False, "-", "chosen: displacement sensors on the tug's axles (suspension or tyre "
-                              "deflection), read as load through the axle stiffness; onboard only", check="bool")
-    deflection_noise_std: float = P(1.0e-4, "m", "chosen: 0.1 mm, an LVDT or laser distance sensor",
-                                    check="nonnegative", bounds=(0.0, 0.1))
-    data_link: bool = P(False, "-", "chosen: a radio link that sends the aircraft's main-wheel speed and brake "
-                        "torque to the tug (off: a real tug has no access to the aircraft's brake data)",
-                        check="bool")
-    link_latency: float = P(0.05, "s", "chosen: 50 ms, a wireless telemetry link's end-to-end delay",
-                            check="nonnegative", bounds=(0.0, 1.0))
-    link_speed_noise_std: float = P(0.02, "rad/s", "chosen: the aircraft's own wheel-speed transducer, as the "
-                                    "tug's", check="nonnegative")
-
-
 # --------------------------------------------------------------------- estimator
 @dataclass(frozen=True)
 class EstimatorParams:
@@ -540,7 +502,6 @@ class Params:
     runway: RunwayParams = field(default_factory=RunwayParams)
     brakes: BrakeParams = field(default_factory=BrakeParams)
     sensors: SensorParams = field(default_factory=SensorParams)
-    sensing: SensingParams = field(default_factory=SensingParams)
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
     control: ControlParams = field(default_factory=ControlParams)
     sim: SimParams = field(default_factory=SimParams)
