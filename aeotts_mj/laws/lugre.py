@@ -60,7 +60,13 @@ every caller (the estimator used 1e-9 before; nothing it computes reaches either
 
 def constants(tire: TireParams) -> tuple[float, float, float, float, float, float, float, float]:
     """The kernel's per-tyre constants ``(σ0 [1/m], σ1 [s/m], σ2 [s/m], μc [-], μs − μc [-],
-    1/vs [s/m], ψ [-], κ [1/m])`` of ``tire`` as plain floats."""
+    1/vs [s/m], ψ [-], κ [1/m])`` of ``tire`` as plain floats.
+
+    Parameters
+    ----------
+    tire : TireParams
+        The tyre whose LuGre and Stribeck parameters are read.
+    """
     return (float(tire.sigma0), float(tire.sigma1), float(tire.sigma2), float(tire.mu_c),
             float(tire.mu_s - tire.mu_c), 1.0 / tire.v_s, float(tire.psi), float(tire.kappa))
 
@@ -147,8 +153,18 @@ def bristle_update_mean(z: float, v_r: float, beta: float, dt: float) -> tuple[f
     .. math:: z(t+dt) = z_{ss} + (z - z_{ss})\,e^{-x}, \qquad
               \bar z = z_{ss} + (z - z_{ss})\,\frac{1 - e^{-x}}{x}, \qquad x = \beta\,dt
 
-    and (z + v_r·dt, z + v_r·dt/2) when x ≤ :data:`BRISTLE_LINEAR_BELOW`. Arguments as
-    :func:`bristle_update`.
+    and (z + v_r·dt, z + v_r·dt/2) when x ≤ :data:`BRISTLE_LINEAR_BELOW`.
+
+    Parameters
+    ----------
+    z : float
+        Deflection at the start of the step [m].
+    v_r : float
+        Slip velocity held over the step [m/s].
+    beta : float
+        β from :func:`bristle_beta` [1/s].
+    dt : float
+        Step [s].
     """
     x = beta * dt
     if x > BRISTLE_LINEAR_BELOW:

@@ -138,7 +138,7 @@ __all__ = [
     "bristle_step", "steady_z", "steady_mu_lumped", "steady_mu_distributed", "steady_mu",
     "slip_stiffness", "contact_moment", "PatchConstants", "patch_constants", "patch_factor",
     "hydroplaning_speed", "film_factor", "surface_scale", "peak", "peak_direct", "inverse_slip",
-    "fit_kappa",
+    "fit_kappa", "wheel_scales",
 ]
 
 Model = Literal["lumped", "distributed"]
@@ -257,9 +257,19 @@ def slip_kinematics(lam, v, tire: TireParams):
 
     .. math:: v_r = -\lambda\,v_{ref}, \qquad \omega R = v - \lambda\,v_{ref}
 
+    Parameters
+    ----------
+    lam : float or array_like
+        Braking slip ratio λ [-].
+    v : float or array_like
+        Wheel-centre speed [m/s], ≥ 0.
+    tire : TireParams
+        The tyre (``v_eps`` [m/s], the low-speed regularisation).
+
     Returns
     -------
     (v_r, omega_R) : tuple of float or ndarray
+        Slip velocity ω·R − v and ω·R [m/s].
     """
     lam = np.asarray(lam, dtype=float)
     v = np.asarray(v, dtype=float)
@@ -274,6 +284,17 @@ def bristle_beta(v_r, omega_R, tire: TireParams, scale=1.0):
     .. math:: \beta = \frac{\sigma_0 |v_r|}{\max(g(v_r), g_{floor})} + \kappa\,|\omega R|
 
     (``G_FLOOR`` keeps β finite at scale = 0.) β ≥ 0; β = 0 only at v_r = ω·R = 0.
+
+    Parameters
+    ----------
+    v_r : float or array_like
+        Slip velocity ω·R − v [m/s].
+    omega_R : float or array_like
+        ω·R [m/s] (only |ω·R| matters).
+    tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
+    scale : float or array_like, optional
+        Surface factor [-] (1 dry, :func:`surface_scale` on a wet runway).
     """
     v_r = np.asarray(v_r, dtype=float)
     g = np.maximum(np.asarray(stribeck(v_r, tire, scale)), G_FLOOR)
@@ -294,6 +315,7 @@ def bristle_rate(z, v_r, omega_R, tire: TireParams, scale=1.0):
     omega_R : float or array_like
         ω·R [m/s] (only |ω·R| matters).
     tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
     scale : float or array_like, optional
         Surface factor [-].
     """
@@ -311,6 +333,19 @@ def lumped_mu(z, v_r, omega_R, tire: TireParams, scale=1.0):
     Negative when braking. Symmetry: μ(−z, −v_r, ±ω·R) = −μ(z, v_r, ω·R) (g is even in
     v_r and only |ω·R| enters), i.e. the force is odd in the slip velocity at a given
     |ω·R|; it is *not* odd in λ at a given v (driving at slip −λ spins the wheel faster).
+
+    Parameters
+    ----------
+    z : float or array_like
+        Mean bristle deflection [m].
+    v_r : float or array_like
+        Slip velocity ω·R − v [m/s].
+    omega_R : float or array_like
+        ω·R [m/s] (only |ω·R| matters).
+    tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
+    scale : float or array_like, optional
+        Surface factor [-] (1 dry, :func:`surface_scale` on a wet runway).
     """
     z = np.asarray(z, dtype=float)
     v_r = np.asarray(v_r, dtype=float)
@@ -340,6 +375,7 @@ def bristle_step(z, v_r, omega_R, dt, tire: TireParams, scale=1.0):
     dt : float or array_like
         Step [s], ≥ 0.
     tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
     scale : float or array_like, optional
         Surface factor [-].
     """
@@ -356,7 +392,19 @@ def bristle_step(z, v_r, omega_R, dt, tire: TireParams, scale=1.0):
 
 
 def steady_z(v_r, omega_R, tire: TireParams, scale=1.0):
-    r"""Steady bristle deflection z_ss = v_r/β [m] (0 where v_r = 0)."""
+    r"""Steady bristle deflection z_ss = v_r/β [m] (0 where v_r = 0).
+
+    Parameters
+    ----------
+    v_r : float or array_like
+        Slip velocity ω·R − v [m/s].
+    omega_R : float or array_like
+        ω·R [m/s] (only |ω·R| matters).
+    tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
+    scale : float or array_like, optional
+        Surface factor [-] (1 dry, :func:`surface_scale` on a wet runway).
+    """
     v_r = np.asarray(v_r, dtype=float)
     beta = np.asarray(bristle_beta(v_r, omega_R, tire, scale))
     pos = beta > 0
@@ -383,6 +431,7 @@ def steady_mu_lumped(lam, v, tire: TireParams, scale=1.0):
     v : float or array_like
         Wheel-centre speed [m/s], ≥ 0.
     tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
     scale : float or array_like, optional
         Surface factor [-].
     """
@@ -404,6 +453,10 @@ class PatchConstants:
 
     Attributes
     ----------
+    n : int
+        Exponent of the pressure shape (1 − u^(2n)) [-] (``TireParams.pressure_n``).
+    B : float
+        Fore-aft asymmetry of the pressure shape (1 − B·u) [-] (``TireParams.pressure_B``).
     A : float
         Normalisation (2n+1)/(4n) of f(u) = A·(F_n/ρ)·(1 − u^(2n))·(1 − B·u).
     c : float
@@ -475,7 +528,13 @@ def _patch_constants(n: int, B: float) -> PatchConstants:
 
 
 def patch_constants(tire: TireParams) -> PatchConstants:
-    """The :class:`PatchConstants` of ``tire``'s pressure shape (cached)."""
+    """The :class:`PatchConstants` of ``tire``'s pressure shape (cached).
+
+    Parameters
+    ----------
+    tire : TireParams
+        The tyre (``pressure_n`` n, ``pressure_B`` B).
+    """
     return _patch_constants(int(tire.pressure_n), float(tire.pressure_B))
 
 
@@ -525,6 +584,15 @@ def contact_moment(m: int, b, method: Literal["auto", "closed", "series"] = "aut
     :math:`R_m = (-1)^m e^{-b} \sum_{k \equiv m \,(2)} \frac{2\,b^k}{k!\,(m+k+1)}`
     (from :math:`e^{-bu} = \sum (-bu)^k/k!`; no cancellation, slow for large b).
     ``auto``: series for b < max(2, m), closed form above.
+
+    Parameters
+    ----------
+    m : int
+        Power of u in the integrand [-], ≥ 0.
+    b : float or array_like
+        aρ [-], ≥ 0.
+    method : {'auto', 'closed', 'series'}, optional
+        Which evaluation to use (above).
     """
     if m < 0:
         raise ValueError("m must be a non-negative integer")
@@ -579,6 +647,7 @@ def steady_mu_distributed(lam, v, tire: TireParams, scale=1.0):
     v : float or array_like
         Wheel-centre speed [m/s].
     tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
     scale : float or array_like, optional
         Surface factor [-].
     """
@@ -598,7 +667,26 @@ def steady_mu_distributed(lam, v, tire: TireParams, scale=1.0):
 
 
 def steady_mu(lam, v, tire: TireParams, scale=1.0, model: Model = "lumped"):
-    """:func:`steady_mu_lumped` or :func:`steady_mu_distributed`, by ``model``."""
+    """:func:`steady_mu_lumped` or :func:`steady_mu_distributed`, by ``model``.
+
+    Parameters
+    ----------
+    lam : float or array_like
+        Braking slip ratio λ [-], in [0, 1].
+    v : float or array_like
+        Wheel-centre speed [m/s].
+    tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
+    scale : float or array_like, optional
+        Surface factor [-] (1 dry, :func:`surface_scale` on a wet runway).
+    model : {'lumped', 'distributed'}, optional
+        Steady-state model: the average-lumped LuGre or the distributed patch.
+
+    Returns
+    -------
+    float or ndarray
+        Steady braking coefficient μ_b = −F_x/F_n [-].
+    """
     _check_model(model)
     f = steady_mu_lumped if model == "lumped" else steady_mu_distributed
     return f(lam, v, tire, scale)
@@ -612,6 +700,15 @@ def slip_stiffness(v, tire: TireParams, model: Model = "lumped"):
               \quad c = \frac{2n+1}{3(2n+3)}
 
     (independent of the surface scale: g cancels at vanishing slip). For v ≥ v_ε.
+
+    Parameters
+    ----------
+    v : float or array_like
+        Wheel-centre speed [m/s]; below v_ε the slope at v_ε.
+    tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
+    model : {'lumped', 'distributed'}, optional
+        Steady-state model: the average-lumped LuGre or the distributed patch.
     """
     _check_model(model)
     v_ref = np.maximum(np.asarray(v, dtype=float), tire.v_eps)
@@ -633,6 +730,19 @@ def fit_kappa(tire: TireParams, v: float = FIT_SPEED, lam_max: float = 0.3, scal
               - \mu_b^{distr}(\lambda_j)\big)^2
 
     searched (bounded scalar minimisation) over [0.5/L, 4/L].
+
+    Parameters
+    ----------
+    tire : TireParams
+        The tyre; every parameter but ``kappa`` is kept.
+    v : float, optional
+        Speed of the fit [m/s] (``FIT_SPEED``, 40 km/h).
+    lam_max : float, optional
+        Largest braking slip of the fit [-].
+    scale : float, optional
+        Surface factor [-] (1 dry).
+    n_points : int, optional
+        Number of slips, uniform in [0, lam_max].
     """
     from scipy.optimize import minimize_scalar
 
@@ -662,6 +772,11 @@ def hydroplaning_speed(tire: TireParams) -> float:
               \approx 0.05576\,\sqrt{p/\mathrm{Pa}}\ \mathrm{m/s}
 
     p = ``tire.inflation_pressure`` [Pa]; 8 bar → 49.9 m/s, 1.41 MPa → 66.2 m/s.
+
+    Parameters
+    ----------
+    tire : TireParams
+        The tyre (``inflation_pressure`` [Pa]).
     """
     return HORNE_KN_PER_SQRT_PSI * KNOT * math.sqrt(tire.inflation_pressure / PSI)
 
@@ -672,6 +787,11 @@ def film_factor(wet: WetParams | None) -> float:
     .. math:: f_h = 1 - r_{max}\,\big(1 - e^{-h/h_{ref}}\big)
 
     h = ``film_thickness``, h_ref = ``film_reference``, r_max = ``max_film_reduction``.
+
+    Parameters
+    ----------
+    wet : WetParams or None
+        The water film; None for a dry runway.
     """
     if wet is None or wet.film_thickness <= 0.0:
         return 1.0
@@ -781,6 +901,22 @@ def peak_direct(v, tire: TireParams, scale=1.0, model: Model = "lumped"):
     A grid λ_j = (j/400)² locates the first sample followed by a lower one (by more than
     ``PEAK_FLAT_TOL``), then 60 golden-section steps in its two neighbouring cells refine
     λ* (to ≈ 1e-12 where the top is not flat). Vectorised over v and scale (broadcast).
+
+    Parameters
+    ----------
+    v : float or array_like
+        Wheel-centre speed [m/s].
+    tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
+    scale : float or array_like, optional
+        Surface factor [-] (1 dry, :func:`surface_scale` on a wet runway).
+    model : {'lumped', 'distributed'}, optional
+        Steady-state model: the average-lumped LuGre or the distributed patch.
+
+    Returns
+    -------
+    (lam_peak, mu_peak) : tuple of float or ndarray
+        λ* [-] and μ* = F/F_n at the peak [-].
     """
     _check_model(model)
     v, scale = np.broadcast_arrays(np.asarray(v, dtype=float), np.asarray(scale, dtype=float))
@@ -918,9 +1054,11 @@ def peak(v, tire: TireParams, scale=1.0, model: Model = "lumped"):
     v : float or array_like
         Wheel-centre speed [m/s].
     tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
     scale : float or array_like, optional
         Surface factor [-].
     model : {'lumped', 'distributed'}, optional
+        Steady-state model: the average-lumped LuGre or the distributed patch.
 
     Returns
     -------
@@ -996,9 +1134,11 @@ def inverse_slip(F_demand, F_n, v, tire: TireParams, scale=1.0, model: Model = "
     v : float or array_like
         Wheel-centre speed [m/s].
     tire : TireParams
+        The tyre (Stribeck and LuGre parameters).
     scale : float or array_like, optional
         Surface factor [-].
     model : {'lumped', 'distributed'}, optional
+        Steady-state model: the average-lumped LuGre or the distributed patch.
 
     Returns
     -------
@@ -1019,7 +1159,22 @@ def inverse_slip(F_demand, F_n, v, tire: TireParams, scale=1.0, model: Model = "
 def wheel_scales(params, wet: bool, v: float) -> tuple[float, float, float]:
     """Surface friction scale of each wheel (tug front, tug rear, aircraft main) at speed
     ``v`` [m/s] for a parameter set ``params`` (1 on a dry runway; :func:`surface_scale` of
-    each tyre with ``params.wet`` on a wet one)."""
+    each tyre with ``params.wet`` on a wet one).
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set (``tug_tire``, ``main_tire``, ``wet``).
+    wet : bool
+        Whether the runway is wet.
+    v : float
+        Speed at which the hydroplaning term is evaluated [m/s].
+
+    Returns
+    -------
+    (s_front, s_rear, s_main) : tuple of float
+        The surface factors [-] of the tug's front and rear wheels and the aircraft main wheel.
+    """
     if not wet:
         return (1.0, 1.0, 1.0)
     s_tug = float(surface_scale(v, params.tug_tire, params.wet))
