@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import inspect
+import typing
 from pathlib import Path
 
 import pytest
@@ -66,6 +67,12 @@ def _field_documented(cls) -> set[str]:
     return {f.name for f in dataclasses.fields(cls) if f.metadata or f.name in described}
 
 
+def _is_protocol_placeholder(init) -> bool:
+    """Whether ``init`` is the ``__init__`` that ``typing.Protocol`` puts on a protocol class
+    that defines none (``(*args, **kwargs)``, raising on instantiation), not a constructor."""
+    return getattr(init, "__module__", None) == "typing"
+
+
 def _problems(module: str) -> list[str]:
     mod = importlib.import_module(module)
     if not hasattr(mod, "__all__"):
@@ -86,6 +93,8 @@ def _problems(module: str) -> list[str]:
             args, doc = _arguments(obj), _documented(obj.__doc__)
         else:
             init = obj.__dict__.get("__init__")
+            if init is not None and _is_protocol_placeholder(init):
+                init = None       # a Protocol is not constructed: typing's stand-in, no arguments of ours
             if init is None and dataclasses.is_dataclass(obj):
                 init = obj.__init__
             args = _arguments(init) if init is not None else []
@@ -152,3 +161,13 @@ def test_the_checker_sees_a_missing_argument():
         b: float
     # a field the Attributes section leaves out is still missing
     assert _field_documented(D) == {"a"}
+
+    # a protocol without an __init__ of its own gets typing's stand-in (skipped), while one
+    # that defines __init__ keeps it (checked)
+    class P(typing.Protocol):
+        def m(self) -> None: ...
+
+    class Q(typing.Protocol):
+        def __init__(self, a: float) -> None: ...
+    assert _is_protocol_placeholder(P.__dict__["__init__"])
+    assert not _is_protocol_placeholder(Q.__dict__["__init__"])

@@ -22,6 +22,8 @@ from aeotts_mj.core.params import G, Params, longitudinal_masses
 from aeotts_mj.engines import callbacks, model as model_mod
 from aeotts_mj.engines.plant import Plant
 
+__all__ = ["MujocoPhysics"]
+
 
 class MujocoPhysics:
     """One compiled model's towing train, a control period at a time (:class:`.physics.Physics`).
@@ -64,7 +66,20 @@ class MujocoPhysics:
             yield
 
     def set_inputs(self, tug_caps, scales, main_slip: float, main_cap: float) -> None:
-        """Brake capacities [N·m], surface scales [-] and the main wheel's servo slip, held."""
+        """Brake capacities [N·m], surface scales [-] and the main wheel's servo slip, held.
+
+        Parameters
+        ----------
+        tug_caps : (float, float)
+            Torque capacities of the tug's front and rear friction brakes [N·m] (>= 0).
+        scales : (float, float, float)
+            Surface friction scales of the three wheels [-] (1 dry).
+        main_slip : float
+            Target slip of the main wheel's anti-skid servo [-], or a negative number for
+            a friction brake of capacity ``main_cap``.
+        main_cap : float
+            The main wheel's largest braking torque (servo) or its friction-brake capacity [N·m].
+        """
         self.plant.set_inputs((tug_caps[0], tug_caps[1], main_cap), scales, (-1.0, -1.0, main_slip))
 
     def advance(self) -> str:
@@ -108,7 +123,15 @@ class MujocoPhysics:
         return self.plant.wheels[2].F_n
 
     def record(self, columns: dict[str, np.ndarray], k: int) -> None:
-        """Row ``k`` of the engine's columns (:meth:`.physics.Physics.record`)."""
+        """Row ``k`` of the engine's columns (:meth:`.physics.Physics.record`).
+
+        Parameters
+        ----------
+        columns : dict of str to ndarray
+            The result's columns by name.
+        k : int
+            The row to write (0: the initial state).
+        """
         d, pl, h = self.d, self.plant, self.am.handles
         qpos, qvel = d.qpos, d.qvel
         c = columns
@@ -139,7 +162,20 @@ class MujocoPhysics:
             c[kz][k] = w.z
 
     def meta(self, periods: int) -> dict[str, Any]:
-        """Time step, control period, the aircraft's weight, the NLG limit and the steps taken."""
+        """Time step, control period, the aircraft's weight, the NLG limit and the steps taken.
+
+        Parameters
+        ----------
+        periods : int
+            Number of control periods the run completed (``sim.control_substeps`` physics
+            steps each).
+
+        Returns
+        -------
+        dict
+            ``timestep_s``, ``control_period_s``, ``aircraft_weight_N``,
+            ``nlg_operator_limit_N``, ``physics_steps``.
+        """
         sp = self.params.sim
         return {"timestep_s": sp.timestep, "control_period_s": self.period,
                 "aircraft_weight_N": longitudinal_masses(self.params)[1] * G,

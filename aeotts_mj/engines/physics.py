@@ -21,6 +21,8 @@ from typing import Any, ContextManager, Protocol, Sequence
 
 import numpy as np
 
+__all__ = ["Physics"]
+
 
 class Physics(Protocol):
     """One engine's towing train, stepped one control period at a time.
@@ -88,7 +90,25 @@ class Physics(Protocol):
         Every :data:`aeotts_mj.core.result.COLUMNS` entry the engine has, except what the
         loop owns: the measured accelerations and spins, the estimate, the tug brake
         pressures, the required force and the target slips.
+
+        Parameters
+        ----------
+        columns : dict of str to ndarray
+            The result's columns by name, each one row per control period plus row 0.
+        k : int
+            The row to write (0: the initial state).
         """
 
     def meta(self, periods: int) -> dict[str, Any]:
-        """The engine's entries of ``Result.meta`` after ``periods`` control periods."""
+        """The engine's entries of ``Result.meta`` after ``periods`` control periods.
+
+        Parameters
+        ----------
+        periods : int
+            Number of control periods the run completed.
+
+        Returns
+        -------
+        dict
+            JSON-ready entries, keys with unit suffixes.
+        """

@@ -45,6 +45,7 @@ def simulate(params: Params, condition: str = "standard", controller: str = "non
     Parameters
     ----------
     params : Params
+        The parameter set of the case.
     condition : str
         ``standard``, ``wet`` or ``class-c`` (the runway class and the wet film).
     controller : str
@@ -69,8 +70,13 @@ def simulate(params: Params, condition: str = "standard", controller: str = "non
     controller_factory, estimator_factory : callable, optional
         As ``Simulation``'s (default estimator: the UKF without the accelerometer window's
         lag, ``analytic.default_estimator_factory``; none for ``none`` or prescribed torques).
-    method, rtol, atol
-        ``solve_ivp`` settings (implicit: Radau, BDF or LSODA).
+    method : str, optional
+        ``solve_ivp`` method (implicit: Radau, BDF or LSODA; default ``analytic.DEFAULT_METHOD``).
+    rtol : float, optional
+        ``solve_ivp`` relative tolerance [-] (default ``analytic.DEFAULT_RTOL``).
+    atol : float or array_like, optional
+        ``solve_ivp`` absolute tolerance, per state in the state's unit (default None: the
+        engine's per-state tolerances).
     stop : bool
         Stop at the aircraft's stop (else run the whole duration).
     reuse_jacobian : bool

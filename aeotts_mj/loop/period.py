@@ -62,6 +62,29 @@ def record_diagnostics(diag, slip_targets: list[float], extra: dict[str, np.ndar
     an absent key, :data:`interface.RECORDED_DIAGNOSTICS`); any other key goes to
     ``extra["diag_<key>"]``, a column of ``n_periods + 1`` rows made on first sight (NaN
     where not given).
+
+    Parameters
+    ----------
+    diag : mapping or None
+        The command's ``diagnostics``: names to numbers (None or empty: no diagnostics).
+    slip_targets : list of float
+        The target slips of the three wheels [-]; the front and rear entries are set here.
+    extra : dict of str to ndarray
+        The run's extra diagnostic columns, by column name; new ones are added here.
+    k : int
+        The row (control period) being recorded.
+    n_periods : int
+        Number of control periods of the run (a column has ``n_periods + 1`` rows).
+
+    Returns
+    -------
+    float
+        The required braking force the controller reported [N] (0 if absent).
+
+    Raises
+    ------
+    CommandError
+        A diagnostic that is not a number.
     """
     if not diag:
         slip_targets[0] = slip_targets[1] = 0.0
@@ -93,6 +116,7 @@ class ControlLoop:
     physics : engines.physics.Physics
         The engine, at its start state.
     params : Params
+        The parameter set of the case.
     condition : params.Condition
         The case's condition (its name is recorded, ``wet`` sets the surface scales).
     controller_name : str
@@ -100,6 +124,7 @@ class ControlLoop:
     seed : int
         The runway and sensor-noise seed (recorded).
     sensors : sensors.Sensors
+        The noisy sensors (accelerations, wheel spins).
     estimator : object
         ``step(t, accel_meas, omega_meas, loads, brake_torques, scales, braking)`` -> estimate or None.
     controller : object or None

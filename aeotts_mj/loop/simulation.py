@@ -72,6 +72,7 @@ class Simulation:
     Parameters
     ----------
     params : Params
+        The parameter set of the case.
     condition : str
         ``params.CONDITIONS`` name.
     controller : str or type
@@ -81,7 +82,7 @@ class Simulation:
         ``cls(params, period_s)``, :mod:`aeotts_mj.control.interface`).
     seed : int
         Runway and sensor-noise seed, in [0, 2**32).
-    profile : optional
+    profile : terrain.Profile, optional
         The runway profile (default: ``terrain.load_runway`` of the condition's class).
     estimator_factory, controller_factory : callable, optional
         ``(params, period_s, statics) -> Estimator`` and ``(name, params, period_s) ->
