@@ -68,11 +68,12 @@ from aeotts_mj.engines.model import AeottsModel, ModelError
 from aeotts_mj.core.names import WHEELS
 from aeotts_mj.laws.statics import rigid_start
 
+__all__ = ["OffRunway", "NoEquilibrium", "WheelState", "Plant", "CompiledPlant"]
 
 class OffRunway(ModelError):
     """A wheel stands off the heightfield at the start: the runway does not cover the
     train (a bad input, exit 2; a wheel that leaves it during the run is a failed
-    simulation instead, ``sim.SimulationFailed``)."""
+    simulation instead, :class:`aeotts_mj.core.errors.SimulationFailed`)."""
 
 
 class NoEquilibrium(ModelError):
@@ -109,7 +110,33 @@ heightfield cell, where the road under each wheel is linear."""
 
 @dataclass(slots=True)
 class WheelState:
-    """Per-wheel signals of the last physics step (plain floats for the hot path)."""
+    """Per-wheel signals of the last physics step (plain floats for the hot path).
+
+    Attributes
+    ----------
+    z : float
+        Bristle deflection [m].
+    z_next : float
+        Bristle deflection after this step [m] (committed by :meth:`Plant.commit`).
+    F_n : float
+        Normal load [N].
+    F_x : float
+        Longitudinal force on the tyre along +x [N] (braking: < 0).
+    v_r : float
+        Slip velocity ω'·R − v' the force acts on (end of the step) [m/s].
+    v : float
+        Wheel-centre speed at the state the callback saw [m/s].
+    omega : float
+        Absolute spin rate at that state [rad/s].
+    tau_b : float
+        Brake torque applied [N·m].
+    T_cap : float
+        Brake torque capacity [N·m] (input, held over a control period).
+    scale : float
+        Surface friction scale [-] (input, the wet film), held over a control period.
+    servo_slip : float
+        Target slip of an anti-skid servo brake [-] (input); < 0: a friction brake.
+    """
 
     z: float = 0.0          # bristle deflection [m]
     z_next: float = 0.0     # after this step (committed by Plant.commit)
@@ -131,6 +158,14 @@ class Plant:
     ``plant_jit.py``) unless ``kernel="python"``, ``$AEOTTS_KERNEL=python``, or the
     compiled code is unavailable (:func:`plant_jit.choice`); ``kernel`` names the one
     that runs. This class's :meth:`passive` is the pure-Python reference.
+
+    Parameters
+    ----------
+    am : AeottsModel
+        The compiled model (its MuJoCo model, handles, statics, runway and parameters).
+    kernel : {'python', 'compiled'}, optional
+        Which implementation to run (default: ``$AEOTTS_KERNEL``, else the compiled one
+        where numba is available).
     """
 
     kernel = "python"
@@ -209,7 +244,15 @@ class Plant:
     # ------------------------------------------------------------------ road
     def road_at(self, x: float, wheel: int | None = None) -> tuple[float, float]:
         """Height [m] and slope [-] of the runway at world x (piecewise linear): the
-        heightfield's, or with ``wheel`` (an index into ``WHEELS``) the road that wheel reads."""
+        heightfield's, or with ``wheel`` (an index into ``WHEELS``) the road that wheel reads.
+
+        Parameters
+        ----------
+        x : float
+            World x [m]; off the heightfield sets :attr:`off_runway` and clamps to its end.
+        wheel : int, optional
+            Index into ``WHEELS`` of the wheel whose road is read (default: the heightfield).
+        """
         road, road_slope = (self.road, self.road_slope) if wheel is None else self.wheel_roads[wheel]
         u = (x - self.x0) * self.inv_dx
         i = int(u)
@@ -230,6 +273,13 @@ class Plant:
         (F_x, F_z) at point p on a body adds F_x, F_z to the slides that move it and
         ``r_z·F_x − r_x·F_z`` (r = p − the hinge's anchor) to each hinge that turns it.
         ``tests/test_plant.py`` checks this against ``mujoco.mj_applyFT``.
+
+        Parameters
+        ----------
+        m : mujoco.MjModel
+            The compiled model (unused: the plant holds its own handles).
+        d : mujoco.MjData
+            The state MuJoCo is stepping.
         """
         qpos = d.qpos.tolist()
         qvel = d.qvel.tolist()
@@ -480,7 +530,15 @@ class Plant:
         return {"iterations": iters, "residual_N": res}
 
     def control(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        """mjcb_control: the brake torques solved in the passive stage go to ``d.ctrl``."""
+        """mjcb_control: the brake torques solved in the passive stage go to ``d.ctrl``.
+
+        Parameters
+        ----------
+        m : mujoco.MjModel
+            The compiled model (unused: the plant holds its own handles).
+        d : mujoco.MjData
+            The state MuJoCo is stepping.
+        """
         ctrl = d.ctrl
         for w, a in zip(self.wheels, self.act):
             ctrl[a] = w.tau_b
@@ -498,8 +556,15 @@ class Plant:
     def set_inputs(self, caps, scales, servo_slips=(-1.0, -1.0, -1.0)) -> None:
         """Inputs held over the next control period, per wheel (tug front, tug rear, main).
 
-        caps : brake torque capacities [N·m]; scales : surface friction scales [-];
-        servo_slips : target slip of a servo brake, or a negative number for a friction brake.
+        Parameters
+        ----------
+        caps : (float, float, float)
+            Brake torque capacities [N·m].
+        scales : (float, float, float)
+            Surface friction scales [-] (1 dry).
+        servo_slips : (float, float, float), optional
+            Target slip of a servo brake [-], or a negative number for a friction brake
+            (default: friction brakes on every wheel).
         """
         for w, cap, s, lam in zip(self.wheels, caps, scales, servo_slips):
             w.T_cap = cap
@@ -549,7 +614,15 @@ class CompiledPlant(Plant):
     :meth:`Plant.passive`): one native call per physics step on views of ``MjData``
     made once. The brake torques are written to ``d.ctrl`` in the passive stage, so
     :attr:`control` is None (MuJoCo calls the passive forces before the control
-    callback and the actuation, so the torques act exactly when they did)."""
+    callback and the actuation, so the torques act exactly when they did).
+
+    Parameters
+    ----------
+    am : AeottsModel
+        The compiled model.
+    kernel : str, optional
+        Accepted for :class:`Plant`'s signature; this class always runs the compiled kernel.
+    """
 
     kernel = "compiled"
     Ft = _out_field(plant_jit.O_FT)
@@ -629,7 +702,17 @@ class CompiledPlant(Plant):
         self._fn_commit(self._st)
 
     def set_inputs(self, caps, scales, servo_slips=(-1.0, -1.0, -1.0)) -> None:
-        """As :meth:`Plant.set_inputs`."""
+        """As :meth:`Plant.set_inputs`.
+
+        Parameters
+        ----------
+        caps : (float, float, float)
+            Brake torque capacities [N·m].
+        scales : (float, float, float)
+            Surface friction scales [-] (1 dry).
+        servo_slips : (float, float, float), optional
+            Target slip of a servo brake [-], or a negative number for a friction brake.
+        """
         st = self._st
         st[:, plant_jit.S_CAP] = caps
         st[:, plant_jit.S_SCALE] = scales

@@ -39,9 +39,13 @@ numba = LazyModule("numba")
 numba_types = LazyModule("numba.core.types")
 numba_extending = LazyModule("numba.extending")
 
+__all__ = ["KERNEL_ENV", "KERNELS", "passive_arrays", "passive_table", "table", "commit_arrays", "kernel",
+           "compiled_law", "compile_seconds", "choice"]
+
 KERNEL_ENV = "AEOTTS_KERNEL"
 """Environment variable that selects the force-law implementation: ``python`` or ``compiled``."""
 KERNELS = ("python", "compiled")
+"""The values :data:`KERNEL_ENV` (and ``plant.Plant``'s ``kernel``) accept."""
 
 SELF_CHECK_REL = 1e-12
 """Largest relative difference (of the largest generalized force) between the compiled
@@ -78,6 +82,42 @@ def passive_arrays(qpos, qvel, qacc, xpos, qfrc, ctrl, act, wf, wi, st, roads, s
     The brake torques go to ``ctrl[act[n]]`` here too (what ``Plant.control`` does in the
     control callback, which MuJoCo calls after the passive forces and before actuation).
     Returns nothing; plain Python when called uncompiled (the self-check's reference).
+
+    Parameters
+    ----------
+    qpos, qvel, qacc : ndarray
+        ``MjData``'s positions [m or rad], velocities [m/s or rad/s] and last computed
+        accelerations [m/s² or rad/s²] (the end-of-step speeds are predicted from them).
+    xpos : ndarray, shape (nbody, 3)
+        World positions of the bodies [m].
+    qfrc : ndarray
+        ``MjData.qfrc_passive`` [N or N·m]; the plant's forces are added to it.
+    ctrl : ndarray
+        ``MjData.ctrl``; the brake torques [N·m] are written to ``ctrl[act]``.
+    act : ndarray of int64, shape (3,)
+        The brake actuators of the three wheels.
+    wf : ndarray, shape (3, W_N)
+        Per-wheel float constants (``W_*`` columns: radius [m], J/dt [kg·m²/s], free radius
+        [m], tyre stiffness [N/m] and damping [N·s/m], LuGre and Stribeck parameters).
+    wi : ndarray of int64, shape (3, I_N)
+        Per-wheel indices (``I_*`` columns: body, carrier flag, dofs, road row).
+    st : ndarray, shape (3, S_N)
+        Per-wheel state (``S_*`` columns: bristles [m], signals of the last step, the held
+        inputs); updated in place.
+    roads, slopes : ndarray, shape (2, nroad)
+        Road height [m] and slope [-] per heightfield column: the heightfield (row 0) and
+        the level road (row 1).
+    pi : ndarray of int64, shape (P_IN,)
+        The plant's indices (``P_*``: the tug's and aircraft's dofs and bodies, the NLG dof).
+    pf : ndarray, shape (F_N,)
+        The plant's floats (``F_*``: time step [s], heightfield origin [m] and inverse
+        spacing [1/m], PUHS stiffness [N/m] and damping [N·s/m], contact normals,
+        precompressions [m], seat [m]).
+    out : ndarray, shape (O_N,)
+        Outputs (``O_*``: Ft [N], F_GF [N], the three PUHS contact forces [N], the
+        off-runway flag); written here.
+    acc : ndarray
+        Scratch of length nv, overwritten.
     """
     dt = pf[F_DT]
     x0r = pf[F_X0]
@@ -209,7 +249,13 @@ def passive_arrays(qpos, qvel, qacc, xpos, qfrc, ctrl, act, wf, wi, st, roads, s
 def passive_table(tab):
     """:func:`passive_arrays` on the arrays whose addresses and sizes ``tab`` lists
     (:func:`table`): one int64 array to unbox per call instead of sixteen (numba's
-    dispatch costs about 0.4 µs per array argument; compiled only)."""
+    dispatch costs about 0.4 µs per array argument; compiled only).
+
+    Parameters
+    ----------
+    tab : ndarray of int64, shape (T_N,)
+        The address table from :func:`table`.
+    """
     nv, nb, nr = tab[T_NV], tab[T_NBODY], tab[T_NROAD]
     f8, i8 = np.float64, np.int64
     passive_arrays(numba.carray(_ptr(tab[T_QPOS]), (tab[T_NQ],), f8), numba.carray(_ptr(tab[T_QVEL]), (nv,), f8),
@@ -229,7 +275,23 @@ T_N = 21
 
 def table(qpos, qvel, qacc, xpos, qfrc, ctrl, act, wf, wi, st, roads, slopes, pi, pf, out, acc) -> np.ndarray:
     """The address table of :func:`passive_table` for these arrays (C-contiguous float64
-    or int64, kept alive by the caller as long as the table is used)."""
+    or int64, kept alive by the caller as long as the table is used).
+
+    Parameters
+    ----------
+    qpos, qvel, qacc, xpos, qfrc, ctrl, act, wf, wi, st, roads, slopes, pi, pf, out, acc : ndarray
+        The arrays of :func:`passive_arrays`, in its order.
+
+    Returns
+    -------
+    ndarray of int64, shape (T_N,)
+        Their addresses and sizes (``T_*`` entries).
+
+    Raises
+    ------
+    ValueError
+        An array that is not C-contiguous float64 or int64.
+    """
     arrays = (qpos, qvel, qacc, xpos, qfrc, ctrl, act, wf, wi, st, roads, slopes, pi, pf, out, acc)
     for a in arrays:
         if not (a.flags.c_contiguous and a.dtype in (np.float64, np.int64)):
@@ -243,7 +305,13 @@ def table(qpos, qvel, qacc, xpos, qfrc, ctrl, act, wf, wi, st, roads, slopes, pi
 
 
 def commit_arrays(st):
-    """Advance every wheel's bristle to the end of the step just taken (``S_Z`` ← ``S_ZN``)."""
+    """Advance every wheel's bristle to the end of the step just taken (``S_Z`` ← ``S_ZN``).
+
+    Parameters
+    ----------
+    st : ndarray, shape (n_wheels, S_N)
+        The per-wheel state of :func:`passive_arrays`; updated in place.
+    """
     for n in range(st.shape[0]):
         st[n, S_Z] = st[n, S_ZN]
 
@@ -357,6 +425,16 @@ def compile_seconds() -> float | None:
 def choice(kernel_name: str | None = None) -> str:
     """The implementation to run: ``kernel_name``, else ``$AEOTTS_KERNEL``, else
     ``compiled``; ``compiled`` becomes ``python`` when :func:`kernel` is unavailable.
+
+    Parameters
+    ----------
+    kernel_name : {'python', 'compiled'}, optional
+        The requested implementation (default None: ``$AEOTTS_KERNEL``, else ``compiled``).
+
+    Returns
+    -------
+    str
+        ``python`` or ``compiled``.
 
     Raises
     ------
