@@ -159,14 +159,21 @@ from aeotts_mj.core.params import G, ParamError, Params, longitudinal_masses
 from aeotts_mj.laws import terrain
 from aeotts_mj.laws.statics import rigid_start
 
+__all__ = ["STATE", "NQ", "N_STATE", "I", "VERTICAL", "DEFAULT_METHOD", "DEFAULT_RTOL", "Inputs", "StaticSolution",
+           "AnalyticModel", "natural_frequencies", "null_estimator_factory", "default_estimator_factory",
+           "JacobianCache", "SolverStats", "AnalyticPhysics"]
+
 # ----------------------------------------------------------------- state layout
 STATE = ("x1", "z1", "th1", "x2", "z2", "th2", "z3", "z4", "phi3", "phi4", "phi5",
          "vx1", "vz1", "w1", "vx2", "vz2", "w2", "vz3", "vz4", "om3", "om4", "om5",
          "zeta1", "zeta2", "zeta3")
 """Names of the 25 state components, in order (module docstring)."""
 NQ = 11
+"""Number of coordinates: the state is (q, q̇, ζ), 11 + 11 + 3 components."""
 N_STATE = len(STATE)
+"""Length of the state vector (25)."""
 I = {n: i for i, n in enumerate(STATE)}
+"""The index of each :data:`STATE` name in the state vector."""
 VERTICAL = ("z1", "th1", "z2", "th2", "z3", "z4")
 """The six vertical coordinates of the linearised vertical model (paper Eqs. 9-14)."""
 
@@ -227,11 +234,17 @@ def _default_atol() -> np.ndarray:
 class Inputs:
     """Inputs held over one control period (zero-order hold), per wheel (tug front, tug rear, main).
 
-    caps : friction-brake torque capacities [N·m] (≥ 0).
-    scales : surface friction scales [-] (1 dry).
-    servo_slip : target slip of the main wheel's anti-skid servo, or < 0 for a friction
-        brake of capacity ``caps[2]``.
-    servo_cap : largest braking torque of the servo [N·m].
+    Attributes
+    ----------
+    caps : list of float
+        Friction-brake torque capacities [N·m] (≥ 0).
+    scales : list of float
+        Surface friction scales [-] (1 dry).
+    servo_slip : float
+        Target slip of the main wheel's anti-skid servo [-], or < 0 for a friction brake
+        of capacity ``caps[2]``.
+    servo_cap : float
+        Largest braking torque of the servo [N·m].
     """
 
     caps: list = field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -244,12 +257,25 @@ class Inputs:
 class StaticSolution:
     """Static equilibrium of the analytic equations on a flat runway [N] and the lengths it sets [m].
 
-    tug_front, tug_rear, main_gear: tyre loads; puhs: F_GF; nlg_strut, mlg_strut: strut
-    forces; baseplate, baffle_front, baffle_rear: PUHS contact forces;
-    nose_wheel_centre_height and the tyre free radii [m]; residual: the largest
-    |acceleration| left at the nominal geometry [m/s², rad/s²]. It has every field of
-    ``model.Statics``, so that the estimator (which takes the statics) runs in this loop
-    on the analytic model's own numbers.
+    It has every field of ``statics.Statics``, so that the estimator (which takes the
+    statics) runs in this loop on the analytic model's own numbers.
+
+    Attributes
+    ----------
+    tug_front, tug_rear, main_gear : float
+        Static tyre loads of the tug's front and rear axles and the main gear [N].
+    puhs : float
+        The nose wheel's load on the PUHS, F_GF [N].
+    nlg_strut, mlg_strut : float
+        Static forces of the nose and main struts [N].
+    baseplate, baffle_front, baffle_rear : float
+        PUHS contact normal forces [N].
+    nose_wheel_centre_height : float
+        Height of the nose wheel centre above the runway [m].
+    tug_front_free_radius, tug_rear_free_radius, main_free_radius : float
+        Unloaded radius of each tyre [m].
+    residual : float
+        The largest |acceleration| left at the nominal geometry [m/s² or rad/s²].
     """
 
     tug_front: float
@@ -268,6 +294,7 @@ class StaticSolution:
     residual: float
 
     def as_dict(self) -> dict[str, float]:
+        """The fields as a dict of plain floats (for ``Result.meta``)."""
         return {k: float(v) for k, v in dataclasses.asdict(self).items()}
 
 
@@ -350,7 +377,7 @@ class AnalyticModel:
 
     def initial_state(self, v0: float | None = None) -> np.ndarray:
         """The static equilibrium on the runway under each wheel, rolling at ``v0`` [m/s]
-        (default ``params.sim.initial_speed``) with free-rolling wheels and relaxed bristles.
+        with free-rolling wheels and relaxed bristles.
 
         On the level runway this is the nominal geometry (y = 0 but the speeds). On a
         profile each wheel stands on its own road height, so the coordinates
@@ -360,6 +387,16 @@ class AnalyticModel:
         are the equilibrium's rate along the runway at ``v0``: a central difference of the
         equilibrium with the train shifted by ±:data:`START_RATE_SHIFT`. The MuJoCo plant
         starts from the same state, found from its own forces (``plant.Plant.start_on_road``).
+
+        Parameters
+        ----------
+        v0 : float, optional
+            Initial speed [m/s] (default ``params.sim.initial_speed``).
+
+        Returns
+        -------
+        ndarray
+            The state vector (:data:`STATE` order).
         """
         v0 = self.params.sim.initial_speed if v0 is None else float(v0)
         q = self.equilibrium(0.0)
@@ -385,6 +422,16 @@ class AnalyticModel:
         Newton on the accelerations of those coordinates (velocities zero, inputs as set),
         Jacobian by forward differences of :data:`START_FD_STEP`; raises
         :class:`~aeotts_mj.core.errors.SimulationFailed` if it does not converge in :data:`START_MAX_ITER` steps.
+
+        Parameters
+        ----------
+        shift : float, optional
+            Forward displacement of the train from its start [m].
+
+        Returns
+        -------
+        ndarray
+            The :data:`START_COORDS` at rest [m or rad].
         """
         idx = [I[n] for n in START_COORDS]
         acc = [NQ + i for i in idx]
@@ -469,7 +516,15 @@ class AnalyticModel:
     def road_at(self, x: float, rough: bool = True) -> tuple[float, float]:
         """Runway height q [m] and slope q' [-] at world x (piecewise linear, as the heightfield);
         ``rough=False``: the level runway (0, 0), for a vehicle that ``RunwayParams.rough_under``
-        takes off the profile."""
+        takes off the profile.
+
+        Parameters
+        ----------
+        x : float
+            World x [m]; off the profile sets ``off_runway`` and clamps to its end.
+        rough : bool, optional
+            Read the profile (default) or the level runway.
+        """
         u = (x - self.road_x0) * self.road_inv_dx
         i = int(math.floor(u))
         if i < 0 or i >= self.road_n - 1:
@@ -483,11 +538,27 @@ class AnalyticModel:
 
     # ----------------------------------------------------------------- rhs
     def rhs(self, t: float, y) -> np.ndarray:
-        """dy/dt (for ``solve_ivp``)."""
+        """dy/dt (for ``solve_ivp``).
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (the equations are autonomous; the inputs are held in ``inputs``).
+        y : array_like
+            State vector (:data:`STATE` order).
+        """
         return self._eval(y, False)
 
     def evaluate(self, t: float, y) -> dict[str, Any]:
-        """Every force and kinematic signal at state ``y`` (plain floats and tuples)."""
+        """Every force and kinematic signal at state ``y`` (plain floats and tuples).
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (unused: the equations are autonomous).
+        y : array_like
+            State vector (:data:`STATE` order).
+        """
         return self._eval(y, True)
 
     def _eval(self, y, want: bool):
@@ -721,7 +792,15 @@ class AnalyticModel:
     def numerical_vertical_matrices(self, y0=None, eps: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
         """(K, C) of the full nonlinear right-hand side by central differences about ``y0``
         (default: at rest at the nominal geometry), restricted to the vertical coordinates:
-        K_ij = −m_i·∂(q̈_i)/∂q_j, C_ij = −m_i·∂(q̈_i)/∂q̇_j."""
+        K_ij = −m_i·∂(q̈_i)/∂q_j, C_ij = −m_i·∂(q̈_i)/∂q̇_j.
+
+        Parameters
+        ----------
+        y0 : array_like, optional
+            State about which to differentiate (default: zeros, at rest at the nominal geometry).
+        eps : float, optional
+            Central-difference step [m, rad, m/s or rad/s].
+        """
         y0 = np.zeros(N_STATE) if y0 is None else np.asarray(y0, dtype=float)
         M, _, _ = self.vertical_matrices()
         idx = [I[n] for n in VERTICAL]
@@ -737,7 +816,15 @@ class AnalyticModel:
         return K, C
 
     def state_matrix(self, y0, eps_rel: float = 1e-6) -> np.ndarray:
-        """∂f/∂y of the full right-hand side at ``y0`` (central differences)."""
+        """∂f/∂y of the full right-hand side at ``y0`` (central differences).
+
+        Parameters
+        ----------
+        y0 : array_like
+            State vector (:data:`STATE` order).
+        eps_rel : float, optional
+            Step relative to max(1, |y0_j|) [-].
+        """
         y0 = np.asarray(y0, dtype=float)
         A = np.zeros((N_STATE, N_STATE))
         for j in range(N_STATE):
@@ -752,7 +839,21 @@ class AnalyticModel:
 def natural_frequencies(M: np.ndarray, K: np.ndarray, C: np.ndarray | None = None) -> dict[str, list[float]]:
     """Undamped natural frequencies [Hz] from det(K − ω²M) = 0 and, with C, the damped
     ones |Im s|/2π with damping ratios −Re s/|s| of the oscillatory roots of
-    det(M·s² + C·s + K) = 0 (both ascending)."""
+    det(M·s² + C·s + K) = 0 (both ascending).
+
+    Parameters
+    ----------
+    M, K : ndarray
+        Mass [kg, kg·m²] and stiffness [N/m, N·m/rad] matrices.
+    C : ndarray, optional
+        Damping matrix [N·s/m, N·m·s/rad]; None: undamped frequencies only.
+
+    Returns
+    -------
+    dict
+        ``undamped_Hz``; with C also ``damped_Hz``, ``damping_ratio`` and ``eigenvalues``
+        (real and imaginary parts [1/s]).
+    """
     w2 = np.linalg.eigvals(np.linalg.solve(M, K))
     f_und = np.sort(np.sqrt(np.clip(w2.real, 0.0, None)) / (2 * math.pi))
     out: dict[str, list[float]] = {"undamped_Hz": [float(f) for f in f_und]}
@@ -779,7 +880,17 @@ class _NullEstimator:
 
 
 def null_estimator_factory(params, period, statics):
-    """An estimator factory whose estimator returns None (no estimate)."""
+    """An estimator factory whose estimator returns None (no estimate).
+
+    Parameters
+    ----------
+    params : Params
+        Ignored.
+    period : float
+        Ignored (control period [s]).
+    statics : object
+        Ignored.
+    """
     return _NullEstimator()
 
 
@@ -811,6 +922,11 @@ class JacobianCache:
     returned for that first request instead (:meth:`reuse`); every later request (the
     integrator's own, when Newton converges slowly) is computed afresh. The wheel
     angles φ3..φ5 enter nothing, so their columns are zero and not evaluated.
+
+    Parameters
+    ----------
+    model : AnalyticModel
+        The model whose :meth:`AnalyticModel.rhs` is differentiated.
     """
 
     def __init__(self, model: "AnalyticModel"):
@@ -842,6 +958,22 @@ class JacobianCache:
 
 @dataclass
 class SolverStats:
+    """The ``solve_ivp`` statistics of a run, summed over its control periods.
+
+    Attributes
+    ----------
+    nfev : int
+        Right-hand side evaluations.
+    njev : int
+        Jacobian evaluations.
+    nlu : int
+        LU decompositions.
+    periods : int
+        Control periods integrated.
+    integrate_s : float
+        Wall time spent in ``solve_ivp`` [s].
+    """
+
     nfev: int = 0
     njev: int = 0
     nlu: int = 0
@@ -861,9 +993,14 @@ class AnalyticPhysics:
     ----------
     am : AnalyticModel
         The model (its inputs are set by :meth:`set_inputs`).
-    method, rtol, atol
-        ``solve_ivp`` settings (implicit: Radau, BDF or LSODA; ``atol`` None:
-        :func:`_default_atol`).
+    method : str, optional
+        ``solve_ivp`` method (implicit: Radau, BDF or LSODA; default :data:`DEFAULT_METHOD`).
+    rtol : float, optional
+        ``solve_ivp`` relative tolerance [-] (default :data:`DEFAULT_RTOL`).
+    atol : float or array_like, optional
+        ``solve_ivp`` absolute tolerance in each state's unit (default None: per state,
+        1e-7 m or rad positions (1e-3 rad wheel angles), 1e-6 m/s or rad/s velocities
+        (1e-4 rad/s wheel spins), 1e-9 m bristles).
     reuse_jacobian : bool
         Radau/BDF: start each period with the previous period's Jacobian.
     force_sample_lag : float
@@ -896,7 +1033,20 @@ class AnalyticPhysics:
         yield
 
     def set_inputs(self, tug_caps, scales, main_slip: float, main_cap: float) -> None:
-        """The :class:`Inputs` held over the next period (:meth:`.physics.Physics.set_inputs`)."""
+        """The :class:`Inputs` held over the next period (:meth:`.physics.Physics.set_inputs`).
+
+        Parameters
+        ----------
+        tug_caps : (float, float)
+            Torque capacities of the tug's front and rear friction brakes [N·m] (>= 0).
+        scales : (float, float, float)
+            Surface friction scales of the three wheels [-] (1 dry).
+        main_slip : float
+            Target slip of the main wheel's anti-skid servo [-], or a negative number for
+            a friction brake of capacity ``main_cap``.
+        main_cap : float
+            The main wheel's largest braking torque (servo) or its friction-brake capacity [N·m].
+        """
         if main_slip >= 0.0:
             self.am.inputs = Inputs(caps=[tug_caps[0], tug_caps[1], 0.0], scales=list(scales),
                                     servo_slip=main_slip, servo_cap=main_cap)
@@ -966,7 +1116,15 @@ class AnalyticPhysics:
         return self.out["F_n"][2]
 
     def record(self, columns: dict[str, np.ndarray], k: int) -> None:
-        """Row ``k`` of the columns the analytic model has (same meaning as MuJoCo's)."""
+        """Row ``k`` of the columns the analytic model has (same meaning as MuJoCo's).
+
+        Parameters
+        ----------
+        columns : dict of str to ndarray
+            The result's columns by name.
+        k : int
+            The row to write (0: the initial state).
+        """
         am, c, t, y, out = self.am, columns, self.t, self.y, self.out
         c["time_s"][k] = t
         c["ft_N"][k] = out["Ft"]
@@ -1003,7 +1161,19 @@ class AnalyticPhysics:
             c[f"{name}_bristle_m"][k] = out["bristle"][j]
 
     def meta(self, periods: int) -> dict[str, Any]:
-        """The variant, the solver and its statistics, and the model's statics."""
+        """The variant, the solver and its statistics, and the model's statics.
+
+        Parameters
+        ----------
+        periods : int
+            Number of control periods the run completed (unused: the solver counts them).
+
+        Returns
+        -------
+        dict
+            ``model``, ``paper_literal``, ``method``, ``rtol``, ``control_period_s``,
+            ``nfev``, ``njev``, ``nlu``, ``integrate_s`` and ``statics``.
+        """
         am, stats = self.am, self.stats
         if self.jac is not None:
             stats.njev = self.jac.evaluations
