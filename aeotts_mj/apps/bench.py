@@ -12,7 +12,7 @@ meaningful on a noisy machine:
   (``mujoco.mj_step(m, d, nstep=N)``, callbacks removed): the limit.
 * per controller, the standard case end to end (the fastest of :data:`LOOP_REPEAT` identical
   runs): wall time per physics step, the real-time factor, and the stage breakdown of the
-  run loop (``sim.STAGES``);
+  run loop (``loop.period.STAGES``);
 * components timed on their own on states of a real run: the plant's passive
   callback (tyre and PUHS forces), one estimator step, one fuzzy-surface evaluation,
   one controller step (distribution, inverse tyre model, slip loops), the synthesis of a

@@ -1,7 +1,7 @@
 r"""The MuJoCo model against the independent analytic model, on the same inputs.
 
 ``crosscheck(condition, controller, seed, params)`` runs one braking case twice: with
-``sim.Simulation`` (MuJoCo, ``plant.py``) and with ``loop.analytic.simulate`` (the paper's
+``loop.simulation.Simulation`` (MuJoCo, ``plant.py``) and with ``loop.analytic.simulate`` (the paper's
 equations as an ODE, ``solve_ivp``), on the same runway profile, the same parameter
 set, the same anti-skid law, and either the same controller (a fresh instance of the
 same factory in each loop, with the same seeded sensor noise) or the same prescribed tug
@@ -108,7 +108,7 @@ TOLERANCES = {
 
 
 class _PrescribedBrake:
-    """Stands in for ``brakes.HydraulicBrake`` in ``sim.Simulation``: the torque capacity is
+    """Stands in for ``brakes.HydraulicBrake`` in ``loop.simulation.Simulation``: the torque capacity is
     a prescribed function of the time since onset, sampled when the brake steps (at the end
     of each control period) and held over the next one, as the analytic model does."""
 
@@ -176,7 +176,7 @@ def compare_signal(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
 def run_mujoco(params: Params, condition: str, controller: str, seed: int, *, profile=None,
                tug_brake_torque=None, duration: float | None = None, controller_factory=None,
                estimator_factory=None):
-    """The MuJoCo run of a cross-check case (``sim.Simulation``), with prescribed tug brake
+    """The MuJoCo run of a cross-check case (``loop.simulation.Simulation``), with prescribed tug brake
     torques substituted for the hydraulic brakes when given.
 
     Parameters
@@ -196,7 +196,7 @@ def run_mujoco(params: Params, condition: str, controller: str, seed: int, *, pr
     duration : float, optional
         Largest simulated time [s].
     controller_factory, estimator_factory : callable, optional
-        As ``sim.Simulation`` takes them; default its controller and, without a controller
+        As ``loop.simulation.Simulation`` takes them; default its controller and, without a controller
         or with prescribed torques, no estimator (else the UKF).
     """
     fn = analytic._as_torque_fn(tug_brake_torque)

@@ -424,7 +424,7 @@ def controller_file_label(cls: type) -> str:
 
 
 def controller_factory(cls: type) -> Callable[[str, Params, float], Any]:
-    """A ``sim.Simulation`` controller factory ``(name, params, period_s) -> cls(params, period_s)``.
+    """A ``loop.simulation.Simulation`` controller factory ``(name, params, period_s) -> cls(params, period_s)``.
 
     Parameters
     ----------

@@ -47,11 +47,11 @@ enough to rebuild every body pose with ``mj_kinematics`` (record.py does)."""
 SENSING_MODEL = "oracle"
 """What the tug's estimator and controller are given besides the noisy accelerometers and
 wheel-speed sensors: today the true normal loads F_N and the true surface friction scale
-of every wheel (the paper's inputs u, ``sim.ControlInput``), i.e. an oracle of the loads and
+of every wheel (the paper's inputs u, ``interface.Measurements.oracle``), i.e. an oracle of the loads and
 the surface. Every output of ``aeotts run`` names it (``provenance.sensing_model``)."""
 
 MEMORY_BUDGET_BYTES = 2 * 1024 ** 3
-"""Largest memory a run's result arrays may take [bytes] (2 GiB): ``sim.Simulation.run``
+"""Largest memory a run's result arrays may take [bytes] (2 GiB): ``loop.simulation.Simulation.run``
 preallocates every column for the whole duration cap (one row per control period), and the
 :class:`Result` keeps a copy of the rows used, so a run needs up to
 :func:`preallocation_bytes`; ``aeotts run`` refuses a larger one before simulating (e.g.
@@ -61,7 +61,7 @@ preallocates every column for the whole duration cap (one row per control period
 def preallocation_bytes(duration_s: float, control_period_s: float) -> int:
     """Peak memory of a run's result arrays [bytes]: ``2 × (rows) × len(COLUMNS) × 8``, the
     preallocated float64 columns of ``ceil(duration/period) + 1`` rows and the Result's copy
-    (the same row count as ``sim.Simulation.run``).
+    (the same row count as ``loop.simulation.Simulation.run``).
 
     Parameters
     ----------
