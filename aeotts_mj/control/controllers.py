@@ -179,6 +179,13 @@ from aeotts_mj.control.interface import Command, Controller, Estimate, Measureme
 from aeotts_mj.core.params import CONTROLLERS, ParamError, Params, longitudinal_masses
 from aeotts_mj.core.presets import preset
 
+__all__ = [
+    "required_force", "FtCorrection", "distribute_average", "distribute_optimized",
+    "adhesion_limits", "target_slip", "measured_slip", "slip_filter_alpha", "SlipPID",
+    "WheelSlipLoop", "slip_loop", "FollowUpController", "compiled_targets_available", "METHODS",
+    "NoBraking", "make_controller", "measure_step_cost",
+]
+
 # ----------------------------------------------------------------- constants
 # The controllers' tuning constants are fields of ``params.ControlParams`` (``params.control``);
 # their tuned gains come from :mod:`aeotts_mj.control.tune` (``tune.gains_for``), given by the caller.
@@ -585,8 +592,9 @@ class FollowUpController(Controller):
         Parameters
         ----------
         m : Measurements
-            This period's measurements; the paper's method needs ``m.oracle`` (its inputs
-            u: the axle loads and the surface scales).
+            This period's measurements; the paper's method needs the axle loads and the
+            surface scales (its inputs u): ``m.oracle``'s, or, under the ``onboard``
+            sensing model, the estimate's ``N1``, ``N2``, ``s1``, ``s2``.
 
         Returns
         -------
@@ -597,7 +605,7 @@ class FollowUpController(Controller):
         Raises
         ------
         ValueError
-            If ``m.oracle`` is None while braking.
+            If neither ``m.oracle`` nor the estimate gives the loads and the surface while braking.
         """
         est = m.estimate
         if est is None or m.t < m.t_onset - 1e-12:
@@ -605,13 +613,17 @@ class FollowUpController(Controller):
             self.detail = {"forces": (0.0, 0.0), "saturated": (False, False)}
             return Command(0.0, 0.0, {"slip_target_front": 0.0, "slip_target_rear": 0.0, "required_force_N": 0.0})
         oracle = m.oracle
-        if oracle is None:
-            raise ValueError(f"{self.name} needs the oracle's axle loads and surface (sensing model 'oracle')")
+        if oracle is not None:          # the paper's inputs u: the true loads and surface
+            F_N1, F_N2, _ = oracle.normal_loads_N
+            s1, s2, _ = oracle.friction_scales
+        elif est.N1 is not None and est.s1 is not None:   # onboard: the estimator's
+            F_N1, F_N2, s1, s2 = est.N1, est.N2, est.s1, est.s2
+        else:
+            raise ValueError(f"{self.name} needs the axle loads and the surface: the oracle's (sensing model "
+                             f"'oracle') or the estimator's (Estimate.N1, N2, s1, s2)")
         base = self.m1 * est.F3 / self.m2
         corr = self.correction.step(est.Ft, base) if self.correction is not None else 0.0
         F_tol = required_force(est.F3, self.m1, self.m2, corr)
-        F_N1, F_N2, _ = oracle.normal_loads_N
-        s1, s2, _ = oracle.friction_scales
         v = est.v1
         v = v if v > 0.0 else 0.0
         tp = self.tp
