@@ -33,7 +33,8 @@ __all__ = [
     "G", "ESTIMATOR_MIN_RATE", "FUZZY_Q_MAX", "ParamError", "UNIT_BOUNDS", "P", "TugParams",
     "AircraftParams", "GearParams", "PuhsParams", "TireParams", "MAIN_TIRE_CONTACT_LENGTH",
     "MAIN_TIRE_KAPPA", "MAIN_TIRE_INFLATION", "WetParams", "RunwayParams", "BrakeParams",
-    "SensorParams", "EstimatorParams", "ControlParams", "SimParams", "Params", "Condition",
+    "SensorParams", "EstimatorParams", "FrictionEstimatorParams", "LoadEstimatorParams",
+    "ControlParams", "SimParams", "Params", "Condition",
     "CONDITIONS", "CONTROLLERS", "PRESETS", "get_condition", "longitudinal_masses", "validate",
     "apply_overrides", "set_dotted", "read_toml", "parse_set", "merge_overrides", "digest",
     "describe", "as_dict",
@@ -355,6 +356,60 @@ class EstimatorParams:
     alpha: float = P(0.1, "-", "Merwe sigma-point spread", check="positive", bounds=(0.0, 1.0))
     beta: float = P(2.0, "-", "Merwe: optimal for Gaussian priors", check="nonnegative", bounds=(0.0, 10.0))
     kappa: float = P(0.0, "-", "Merwe secondary scaling", check="finite", bounds=(-100.0, 100.0))
+
+
+# ------------------------------------------------------- friction and load estimation
+@dataclass(frozen=True)
+class FrictionEstimatorParams:
+    """Online estimation of the tug tyres' surface friction scale s (``control/friction.py``):
+    a scalar extended Kalman filter on s per braked wheel (issue 18, item 3)."""
+
+    scale_process_std: float = P(0.1, "1/√s", "chosen: random-walk intensity q of s; with the design "
+                                 "measurement noise near the peak (√R/|∂h/∂s| ≈ 0.06 per 10 ms period) the "
+                                 "steady Kalman gain is ≈ 0.12 per period, a time constant of ≈ 80 ms: a step "
+                                 "1 → 0.5 is tracked to 10 % in ≈ 0.2 s (issue 18's target 0.3 s; "
+                                 "tests/test_friction.py measures it)", bounds=(0.0, 100.0))
+    initial_std: float = P(0.3, "-", "chosen: standard deviation of s about the prior at the start and "
+                           "the stationary spread the estimate relaxes to when unexcited (dry 1 to wet "
+                           "0.7 and below)", bounds=(0.0, 10.0))
+    excitation_std: float = P(0.1, "-", "chosen: largest √R/|∂h/∂s| (the standard deviation of s that one "
+                              "period's measurement alone gives) for which the update is made; 0.1 is the "
+                              "10 % target on a dry surface. Met near the peak (≈ 0.03-0.06), missed at "
+                              "the low slip of follow-up braking (λ ≤ 0.02: 0.15-2)", bounds=(0.0, 10.0))
+    load_rel_std: float = P(0.05, "-", "chosen: relative standard deviation of the normal-load estimate "
+                            "(control/loads.py: the quasi-static loads miss the tug's bounce on the runway, "
+                            "a few % of the load)", check="nonnegative", bounds=(0.0, 1.0))
+    torque_rel_std: float = P(0.01, "-", "chosen: relative standard deviation of the sensed brake torque "
+                              "(a 1 % pressure transducer times the pads' torque gain)",
+                              check="nonnegative", bounds=(0.0, 1.0))
+    speed_std: float = P(0.005, "m/s", "chosen: standard deviation of the tug speed estimate fed to the "
+                         "slip (the UKF's tug speed is 2 mm/s off on a class A stop, measured)",
+                         check="nonnegative")
+    model_rel_std: float = P(0.02, "-", "chosen: relative structural error of the steady lumped curve "
+                             "against the plant's dynamic bristles (their ≈ 5-30 ms lag while the slip "
+                             "moves)", check="nonnegative", bounds=(0.0, 1.0))
+    prior_relax_time: float = P(1.0, "s", "chosen: time constant with which an unexcited estimate returns "
+                                "to the conservative prior (what was learnt at the peak ages: the surface "
+                                "can change under the wheels)")
+    min_speed: float = P(1.5, "m/s", "chosen: below this tug speed no update is made (the slip's "
+                         "denominator, and the wheel-speed noise in it, 0.5 % of slip at 1.5 m/s)")
+    lock_speed: float = P(0.15, "m/s", "chosen: |ω|·R below which the wheel may have locked in the period "
+                          "(as EstimatorParams.lock_speed): a stuck brake holds less than its torque, so the "
+                          "wheel equation is not used")
+
+
+@dataclass(frozen=True)
+class LoadEstimatorParams:
+    """Quasi-static estimation of the tug's axle loads and the nose load on the clamp
+    (``control/loads.py``, issue 18, item 2)."""
+
+    model_std_front: float = P(1.2e4, "N", "measured: RMS of the MuJoCo plant's tug front tyre load about "
+                               "its 0.1 s running mean on class A, opt-fuzzy stops (standard, wet): the "
+                               "bounce the quasi-static model does not have")
+    model_std_rear: float = P(1.2e4, "N", "measured: as model_std_front, tug rear tyre")
+    model_std_clamp: float = P(1.0e4, "N", "measured: as model_std_front, the nose load on the clamp F_GF")
+    deflection_std: float = P(5.0e-4, "m", "chosen: standard deviation of a measured tyre (or suspension) "
+                              "deflection, a ride-height sensor's 0.5 mm; × k1 = 4e6 N/m is 2 kN")
 
 
 # ----------------------------------------------------------------------- control

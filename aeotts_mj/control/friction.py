@@ -1,0 +1,447 @@
+r"""Online estimation of the tyre–road friction of the tug's braked wheels (issue 18, item 3).
+
+What the tug measures per braked wheel each control period T: the brake torque T_b
+(sensed), the wheel spin ω (``laws/sensors.py``, noise σ_ω), the tug speed v (the UKF's
+estimate) and a normal-load estimate N (``control/loads.py``). From these, the mean tyre
+force over the period and the slip (the wheel equation of ``control/estimator.py``, (2),
+J·ω̇ = F·R − T_b integrated over the period)::
+
+    F      = (T_b + J·(ω(k) − ω(k−1))/T)/R                                   [N]
+    y      = μ_meas = F/N,        λ = (v − ω̄·R)/v,   ω̄ = (ω(k) + ω(k−1))/2      [-]
+
+The unknown is the surface scale s of the plant's tyre law (``laws/lugre.py``: it scales
+the Stribeck level g; 1 dry, ``tire.surface_scale`` on a wet film). The peak friction and
+its slip follow from it, ``tire.peak(v, tire, s)``.
+
+What can and cannot be seen
+---------------------------
+The steady lumped LuGre curve (``tire.steady_mu_lumped``), with a = σ0·λ, b = κ·(1 − λ) and
+g = s·g0(λ·v), g0 = μc + (μs − μc)·exp(−(λ·v/vs)^ψ), is::
+
+    h(s) = μ_b(λ, v; s) = a/(a/g + b) + σ2·λ·v                                        (1)
+
+Its slope at λ = 0 is σ0/κ + σ2·v **whatever s is** (g cancels at vanishing slip; the
+tyre module's docstring): the low-slip part of the curve carries no information on the
+surface. Gustafsson's slip-slope method (Gustafsson 1997, "Slip-based tire-road friction
+estimation", Automatica 33(6)), which reads μ from the slope at low slip, therefore
+cannot see the friction level under this tyre law. The sensitivity is::
+
+    ∂h/∂s = μ1²/(s·g),     μ1 = a/(a/g + b)                                            (2)
+
+(∂μ1/∂g = a²/(g·(a + b·g))² = (μ1/g)², times ∂g/∂s = g0 = g/s), i.e. it grows as
+(μ1/g)²: 0.007 at λ = 0.005, 0.08 at λ = 0.02 and 0.70 at the peak (dry, 40 km/h). s is
+observable only where the curve bends, at a sizeable fraction of the peak.
+
+The method: a scalar extended Kalman filter on s
+------------------------------------------------
+(Kalman 1960; Jazwinski 1970 for the extended form; the scalar parameter-estimation use is
+that of Ray 1997, "Nonlinear tire force estimation and road friction identification",
+Automatica 33(10), with the LuGre curve in place of Ray's.) State x = s, random walk::
+
+    predict:   x⁻ = x,          P⁻ = P + Q,        Q = q²·T
+    update:    H = ∂h/∂s(x⁻),   S = H²·P⁻ + R,     K = P⁻·H/S
+               x = x⁻ + K·(y − h(x⁻)),   P = (1 − K·H)·P⁻                            (3)
+
+with q = ``FrictionEstimatorParams.scale_process_std`` sized for a step change to be
+tracked within 0.3 s (the steady gain K² /(1 − K) = Q·H²/R is ≈ 0.12 per 10 ms period at
+the design noise). R is the variance of y − h propagated from the sensors, to first order::
+
+    R = (σ_F/N)² + (μ·σ_N/N)² + (∂h/∂λ·σ_λ)² + (ε_m·μ)²
+    σ_F² = (2·J²·σ_ω²/T² + (ε_T·T_b)²)/R²     (two readings in the difference; ε_T the
+                                              torque sensor's relative error)
+    σ_λ² = (R·σ_ω)²/(2·v²) + (ω̄·R·σ_v/v²)²      (mean of two readings; speed estimate σ_v)
+
+σ_N/N = ``load_rel_std`` (or the load estimator's own variance), ε_m = ``model_rel_std``
+the steady curve's error against the plant's dynamic bristles. The update is iterated
+(Gauss–Newton on the scalar posterior, :data:`IEKF_ITERATIONS`; the iterated EKF of
+Jazwinski §8.3) because h is nonlinear in s away from the peak.
+
+Excitation and the conservative prior
+-------------------------------------
+A period is **excited** when one measurement alone pins s to better than
+``excitation_std`` (σ_s1 = √R/|∂h/∂s| ≤ threshold), the wheel turns (|ω|·R ≥
+``lock_speed`` at both readings: a stuck brake holds less than T_b), the tug is faster than
+``min_speed`` and 0 < λ < 1. Only excited periods update. In an unexcited period the
+estimate relaxes to the **conservative prior** s0 — by default the wet film's scale at the
+current speed (``tire.surface_scale`` with the parameter set's ``WetParams``: the lowest
+scale of the shipped conditions, 0.72–0.75 against 1 dry) — as a first-order
+Gauss–Markov process of time constant τ = ``prior_relax_time``::
+
+    φ = exp(−T/τ),    x = s0 + φ·(x − s0),    P = φ²·P + (1 − φ²)·P0                (4)
+
+(P0 = ``initial_std``²). So a controller that uses :attr:`FrictionEstimate.scale` gets the
+prior until the wheel has been near its peak, the estimate while it is, and the prior again
+a few τ after. At the low slip of follow-up braking on a dry runway (λ ≈ 0.5–2.5 %,
+μ ≈ 0.1–0.3 of a peak of 0.8) the estimate is not excited: it is then the prior, honestly.
+
+Pure Python floats (``math``); MuJoCo-free (control layer: core and laws only).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+from aeotts_mj.core.params import FrictionEstimatorParams, TireParams, WetParams
+from aeotts_mj.laws import tire as tire_law
+
+__all__ = ["SCALE_MIN", "SCALE_MAX", "IEKF_ITERATIONS", "steady_mu_sensitivity", "wheel_force",
+           "ScalarEKF", "FrictionEstimate", "wet_prior", "FrictionEstimator"]
+
+SCALE_MIN = 0.05
+"""Lowest surface scale the estimate may take [-]: the first node of the peak table
+(``tire.PEAK_TABLE_SCALE``); below it ``tire.peak`` maximises directly (ms a call)."""
+
+SCALE_MAX = 1.5
+"""Highest surface scale the estimate may take [-]: the last node of the peak table, 1.5 ×
+dry (a surface 50 % grippier than Table 2's tyre on a dry runway)."""
+
+IEKF_ITERATIONS = 3
+"""Gauss–Newton iterations of the measurement update (the iterated EKF): the first is
+the plain EKF; two more bring the posterior to the nonlinear fixed point within 1e-4 of s
+for steps up to 0.5 in one period (h is close to linear in s near the peak)."""
+
+
+def steady_mu_sensitivity(lam: float, v: float, tire: TireParams, scale: float) -> tuple[float, float, float]:
+    r"""The steady lumped braking curve and its derivatives in s and λ (closed form).
+
+    With a = σ0·λ, b = κ·(1 − λ), v_ref = max(v, v_ε), x = λ·v_ref/vs,
+    g0 = μc + (μs − μc)·e^(−x^ψ), g = s·g0, μ1 = a/(a/g + b):
+
+    .. math:: h = \mu_1 + \sigma_2\lambda v_{ref}, \qquad
+              \frac{\partial h}{\partial s} = \frac{\mu_1^2}{s\,g}, \qquad
+              \frac{\partial h}{\partial \lambda} = \frac{\sigma_0 D - a D'}{D^2} + \sigma_2 v_{ref}
+
+    with D = a/g + b, D' = σ0/g − a·g'/g² − κ and
+    g' = ∂g/∂λ = −s·(μs − μc)·e^(−x^ψ)·ψ·x^(ψ−1)·v_ref/vs. At λ = 0,
+    ∂h/∂λ = σ0/κ + σ2·v_ref (the slip stiffness, independent of s) and ∂h/∂s = 0.
+
+    Parameters
+    ----------
+    lam : float
+        Braking slip λ [-], in [0, 1).
+    v : float
+        Wheel-centre speed [m/s].
+    tire : TireParams
+        The tyre (σ0 [1/m], σ2 [s/m], μc, μs, vs [m/s], ψ, κ [1/m], v_ε [m/s]).
+    scale : float
+        Surface scale s [-], > 0.
+
+    Returns
+    -------
+    (h, dh_ds, dh_dlam) : tuple of float
+        μ_b [-], ∂μ_b/∂s [-] and ∂μ_b/∂λ [-].
+    """
+    v_ref = v if v > tire.v_eps else tire.v_eps
+    s0, k, s2 = tire.sigma0, tire.kappa, tire.sigma2
+    if lam <= 0.0:
+        return s2 * lam * v_ref + (s0 / k) * lam, 0.0, s0 / k + s2 * v_ref
+    dmu = tire.mu_s - tire.mu_c
+    x = lam * v_ref / tire.v_s
+    e = math.exp(-(x ** tire.psi))
+    g = scale * (tire.mu_c + dmu * e)
+    a = s0 * lam
+    b = k * (1.0 - lam)
+    D = a / g + b
+    mu1 = a / D
+    dg = -scale * dmu * e * tire.psi * x ** (tire.psi - 1.0) * v_ref / tire.v_s
+    # d(a/D)/dλ = (a'·D − a·D')/D², a' = σ0, D' = σ0/g − a·g'/g² − κ
+    dD = s0 / g - a * dg / (g * g) - k
+    dmu1 = (s0 * D - a * dD) / (D * D)
+    return mu1 + s2 * lam * v_ref, mu1 * mu1 / (scale * g), dmu1 + s2 * v_ref
+
+
+def wheel_force(torque: float, omega_prev: float, omega: float, period: float, inertia: float,
+                radius: float) -> float:
+    r"""Mean tyre braking force over a period from the wheel equation [N].
+
+    .. math:: F = \big(T_b + J\,(\omega(k) - \omega(k-1))/T\big)/R
+
+    (J·ω̇ = F·R − T_b integrated over the period; ``control/estimator.py``, (2).)
+
+    Parameters
+    ----------
+    torque : float
+        Brake torque T_b applied over the period, ≥ 0 [N·m].
+    omega_prev, omega : float
+        Wheel spin at the start and the end of the period [rad/s].
+    period : float
+        The period T [s].
+    inertia : float
+        Wheel inertia J [kg·m²].
+    radius : float
+        Rolling radius R [m].
+    """
+    return (torque + inertia * (omega - omega_prev) / period) / radius
+
+
+class ScalarEKF:
+    r"""A scalar extended Kalman filter with a random-walk state (knows nothing of tyres).
+
+    .. math:: x_k = x_{k-1} + w,\ w \sim N(0, Q); \qquad y_k = h(x_k) + v,\ v \sim N(0, R)
+
+    :meth:`predict` adds Q to P; :meth:`update` is the iterated EKF update ((3) in the
+    module docstring) with a callable h returning (h(x), ∂h/∂x); :meth:`relax` is the
+    Gauss–Markov pull towards a prior ((4)).
+
+    Parameters
+    ----------
+    x : float
+        Initial state.
+    P : float
+        Initial variance, > 0.
+    lo, hi : float
+        Bounds the state is clipped to.
+    """
+
+    def __init__(self, x: float, P: float, lo: float = -math.inf, hi: float = math.inf):
+        self.x = float(x)
+        self.P = float(P)
+        self.lo = float(lo)
+        self.hi = float(hi)
+        self.K = 0.0
+        self.y = 0.0
+
+    def predict(self, Q: float) -> None:
+        """x⁻ = x, P⁻ = P + Q.
+
+        Parameters
+        ----------
+        Q : float
+            Process noise variance of the step, ≥ 0.
+        """
+        self.P += Q
+
+    def update(self, z: float, hx: Callable[[float], tuple[float, float]], R: float,
+               iterations: int = IEKF_ITERATIONS) -> None:
+        r"""Iterated EKF measurement update.
+
+        Gauss–Newton on :math:`(x - x^-)^2/P^- + (z - h(x))^2/R`: with H_i = ∂h/∂x at x_i,
+
+        .. math:: x_{i+1} = x^- + K_i\,\big(z - h(x_i) - H_i\,(x^- - x_i)\big), \quad
+                  K_i = P^- H_i/(H_i^2 P^- + R)
+
+        and P = (1 − K·H)·P⁻ at the last iterate (one iteration is the plain EKF).
+
+        Parameters
+        ----------
+        z : float
+            The measurement.
+        hx : callable
+            x ↦ (h(x), ∂h/∂x).
+        R : float
+            Measurement noise variance, > 0.
+        iterations : int, optional
+            Gauss–Newton iterations (≥ 1).
+        """
+        x0, P0 = self.x, self.P
+        xi = x0
+        K = H = 0.0
+        for _ in range(max(1, iterations)):
+            h, H = hx(xi)
+            K = P0 * H / (H * H * P0 + R)
+            xi = min(max(x0 + K * (z - h - H * (x0 - xi)), self.lo), self.hi)
+        self.y = z - hx(x0)[0]
+        self.K = K
+        self.x = xi
+        self.P = (1.0 - K * H) * P0
+
+    def relax(self, prior: float, P_prior: float, phi: float) -> None:
+        """Gauss–Markov step towards ``prior``: x = prior + φ·(x − prior), P = φ²·P + (1 − φ²)·P_prior.
+
+        Parameters
+        ----------
+        prior : float
+            The prior mean.
+        P_prior : float
+            The prior (stationary) variance.
+        phi : float
+            exp(−T/τ), in [0, 1].
+        """
+        self.x = prior + phi * (self.x - prior)
+        self.P = phi * phi * self.P + (1.0 - phi * phi) * P_prior
+
+
+@dataclass(frozen=True)
+class FrictionEstimate:
+    """One period's friction estimate of a wheel.
+
+    Attributes
+    ----------
+    scale : float
+        Estimated surface scale ŝ [-] (the prior when not excited for a while).
+    scale_var : float
+        Its variance P [-].
+    excited : bool
+        Whether this period's measurement updated the estimate.
+    mu_peak : float
+        Peak braking coefficient μ* at the current speed on ŝ [-] (``tire.peak``).
+    slip_peak : float
+        Slip of the peak λ* [-].
+    prior : float
+        The conservative prior s0 of the period [-].
+    mu_meas : float
+        The measured μ = F/N (NaN on the first period) [-].
+    slip : float
+        The measured slip λ (NaN on the first period) [-].
+    meas_std_scale : float
+        √R/|∂h/∂s|: the standard deviation of s one period's measurement gives (inf where
+        ∂h/∂s = 0 or the measurement is not used) [-].
+    """
+
+    scale: float
+    scale_var: float
+    excited: bool
+    mu_peak: float
+    slip_peak: float
+    prior: float
+    mu_meas: float
+    slip: float
+    meas_std_scale: float
+
+
+def wet_prior(tire: TireParams, wet: WetParams) -> Callable[[float], float]:
+    """The default conservative prior: the wet film's surface scale at speed v.
+
+    Parameters
+    ----------
+    tire : TireParams
+        The tug's tyre (its inflation pressure sets the hydroplaning speed).
+    wet : WetParams
+        The film of the parameter set's wet condition.
+
+    Returns
+    -------
+    callable
+        v [m/s] ↦ ``tire.surface_scale(v, tire, wet)`` [-].
+    """
+    def prior(v: float) -> float:
+        return float(tire_law.surface_scale(abs(float(v)), tire, wet))
+    return prior
+
+
+def _check(name: str, x: float, nonnegative: bool = False) -> float:
+    x = float(x)
+    if not math.isfinite(x):
+        raise ValueError(f"friction estimator: {name} must be finite, got {x!r}")
+    if nonnegative and x < 0.0:
+        raise ValueError(f"friction estimator: {name} must be >= 0, got {x!r}")
+    return x
+
+
+class FrictionEstimator:
+    r"""Surface-scale estimator of one braked tug wheel (module docstring: (1)–(4)).
+
+    Call :meth:`step` once per control period with that period's readings.
+
+    Parameters
+    ----------
+    tire : TireParams
+        The wheel's tyre (the plant's law).
+    radius : float
+        Rolling radius R [m] (``TugParams.wheel_radius``).
+    inertia : float
+        Wheel inertia J [kg·m²] (``TugParams.wheel_inertia``).
+    period : float
+        Control period T [s].
+    omega_std : float
+        Wheel-speed sensor noise σ_ω [rad/s] (``SensorParams.wheel_speed_noise_std``).
+    fp : FrictionEstimatorParams
+        The estimator's constants.
+    prior : float or callable
+        The conservative prior s0 [-], or v [m/s] ↦ s0 (:func:`wet_prior`).
+    """
+
+    def __init__(self, tire: TireParams, radius: float, inertia: float, period: float, omega_std: float,
+                 fp: FrictionEstimatorParams, prior: float | Callable[[float], float]):
+        for name, val in (("radius", radius), ("inertia", inertia), ("period", period)):
+            if not (math.isfinite(val) and val > 0.0):
+                raise ValueError(f"friction estimator: {name} must be finite and > 0, got {val!r}")
+        _check("omega_std", omega_std, nonnegative=True)
+        self.tire = tire
+        self.R = float(radius)
+        self.J = float(inertia)
+        self.T = float(period)
+        self.sw = float(omega_std)
+        self.fp = fp
+        self.prior_fn = prior if callable(prior) else (lambda v, s=float(prior): s)
+        self.Q = fp.scale_process_std ** 2 * self.T
+        self.P0 = fp.initial_std ** 2
+        self.phi = math.exp(-self.T / fp.prior_relax_time)
+        self.ekf: ScalarEKF | None = None
+        self.omega_prev: float | None = None
+
+    def _prior(self, v: float) -> float:
+        return min(max(float(self.prior_fn(v)), SCALE_MIN), SCALE_MAX)
+
+    def step(self, torque: float, omega: float, v: float, load: float,
+             load_std: float | None = None) -> FrictionEstimate:
+        """One period: measure μ and λ, update or relax ŝ, and give the peak on ŝ.
+
+        Parameters
+        ----------
+        torque : float
+            Sensed brake torque over the period, ≥ 0 [N·m].
+        omega : float
+            Wheel-speed reading at the end of the period [rad/s].
+        v : float
+            Tug speed estimate [m/s] (below ``min_speed``, negative included, no update).
+        load : float
+            Normal-load estimate N of the wheel, ≥ 0 [N].
+        load_std : float, optional
+            Its standard deviation [N]; default ``load_rel_std``·N.
+
+        Returns
+        -------
+        FrictionEstimate
+
+        Raises
+        ------
+        ValueError
+            A non-finite input, or a negative torque, load or load_std.
+        """
+        torque = _check("torque", torque, nonnegative=True)
+        omega = _check("omega", omega)
+        v = _check("v", v)
+        load = _check("load", load, nonnegative=True)
+        if load_std is not None:
+            load_std = _check("load_std", load_std, nonnegative=True)
+        fp, tire = self.fp, self.tire
+        s0 = self._prior(v)
+        if self.ekf is None:
+            self.ekf = ScalarEKF(s0, self.P0, SCALE_MIN, SCALE_MAX)
+        ekf = self.ekf
+        mu_meas = lam = math.nan
+        sig_s = math.inf
+        excited = False
+        wp, self.omega_prev = self.omega_prev, omega
+        if wp is not None and load > 0.0:
+            F = wheel_force(torque, wp, omega, self.T, self.J, self.R)
+            mu_meas = F / load
+            wbar = 0.5 * (wp + omega)
+            usable = (v >= fp.min_speed and abs(wp) * self.R >= fp.lock_speed
+                      and abs(omega) * self.R >= fp.lock_speed)
+            if v > 0.0:
+                lam = (v - wbar * self.R) / v
+            if usable and 0.0 < lam < 1.0:
+                ekf.predict(self.Q)
+                h, H, H_lam = steady_mu_sensitivity(lam, v, tire, ekf.x)
+                sN = fp.load_rel_std * load if load_std is None else load_std
+                var_F = (2.0 * (self.J * self.sw / self.T) ** 2 + (fp.torque_rel_std * torque) ** 2) / self.R ** 2
+                var_lam = (self.R * self.sw) ** 2 / (2.0 * v * v) + (wbar * self.R * fp.speed_std / (v * v)) ** 2
+                mu_ref = max(abs(mu_meas), abs(h))
+                R = (var_F / load ** 2 + (mu_ref * sN / load) ** 2 + H_lam ** 2 * var_lam
+                     + (fp.model_rel_std * mu_ref) ** 2)
+                sig_s = math.sqrt(R) / abs(H) if H != 0.0 else math.inf
+                if sig_s <= fp.excitation_std:
+                    excited = True
+                    ekf.update(mu_meas, lambda s: steady_mu_sensitivity(lam, v, tire, s)[:2], R)
+                else:
+                    ekf.P -= self.Q           # undo the prediction: the relaxation below is the model
+        if not excited:
+            ekf.relax(s0, self.P0, self.phi)
+        lam_pk, mu_pk = tire_law.peak(max(v, 0.0), tire, ekf.x)
+        return FrictionEstimate(scale=ekf.x, scale_var=ekf.P, excited=excited, mu_peak=float(mu_pk),
+                                slip_peak=float(lam_pk), prior=s0, mu_meas=mu_meas, slip=lam,
+                                meas_std_scale=sig_s)
