@@ -403,11 +403,14 @@ class LoadEstimatorParams:
     """Quasi-static estimation of the tug's axle loads and the nose load on the clamp
     (``control/loads.py``, issue 18, item 2)."""
 
-    model_std_front: float = P(1.2e4, "N", "measured: RMS of the MuJoCo plant's tug front tyre load about "
-                               "its 0.1 s running mean on class A, opt-fuzzy stops (standard, wet): the "
-                               "bounce the quasi-static model does not have")
-    model_std_rear: float = P(1.2e4, "N", "measured: as model_std_front, tug rear tyre")
-    model_std_clamp: float = P(1.0e4, "N", "measured: as model_std_front, the nose load on the clamp F_GF")
+    model_std_front: float = P(1.5e4, "N", "measured: RMSE of control/loads.py's tug front load (the pitch-mode "
+                               "filter on, true a1, a2, Ft) against the MuJoCo plant's, standard and wet opt-fuzzy "
+                               "stops, seed 1: 15.5 and 14.8 kN (the fuselage's heave-pitch coupling and the tug's "
+                               "bounce, 2.4 kN rms about its 0.1 s mean, are not in the model)")
+    model_std_rear: float = P(2.1e4, "N", "measured: as model_std_front, tug rear load: 21.3 and 19.3 kN "
+                              "(its bounce alone is 7 kN rms)")
+    model_std_clamp: float = P(2.9e4, "N", "measured: as model_std_front, the nose load on the clamp F_GF: "
+                               "29.2 and 25.8 kN (111 and 75 kN without the pitch-mode filter)")
     deflection_std: float = P(5.0e-4, "m", "chosen: standard deviation of a measured tyre (or suspension) "
                               "deflection, a ride-height sensor's 0.5 mm; × k1 = 4e6 N/m is 2 kN")
 
