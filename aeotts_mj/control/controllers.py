@@ -248,17 +248,36 @@ class FtCorrection:
 
     @classmethod
     def from_params(cls, period: float, cp) -> FtCorrection:
-        """The correction with the constants of ``cp`` (a :class:`params.ControlParams`)."""
+        """The correction with the constants of ``cp`` (a :class:`params.ControlParams`).
+
+        Parameters
+        ----------
+        period : float
+            Control period [s].
+        cp : ControlParams
+            Its ``ft_correction_gain``, ``ft_integral_gain``, ``ft_rate_gain``,
+            ``ft_rate_filter`` and ``ft_integral_limit`` (``params.control``).
+        """
         return cls(period, cp.ft_correction_gain, cp.ft_integral_gain, cp.ft_rate_gain,
                    cp.ft_rate_filter, cp.ft_integral_limit)
 
     def reset(self) -> None:
+        """Forget the previous F̂t and zero the rate and the integral (before the brake onset)."""
         self.prev = None
         self.rate = 0.0
         self.integral = 0.0
 
     def step(self, Ft: float, base: float) -> float:
-        """ΔF [N] for this period's F̂t [N], given the uncorrected demand ``base`` = m1·F̂3/m2 [N]."""
+        """ΔF [N] for this period's F̂t [N], given the uncorrected demand ``base`` = m1·F̂3/m2 [N].
+
+        Parameters
+        ----------
+        Ft : float
+            Estimated towing force F̂t of this period [N] (the estimator's ``Ft``).
+        base : float
+            Uncorrected demand m1·F̂3/m2 [N]; the integral holds while base + ΔF is
+            below zero and F̂t pushes it further down (the demand is clipped at zero).
+        """
         if self.prev is None:
             self.prev = Ft
         self.rate += self.alpha * ((Ft - self.prev) / self.T - self.rate)
@@ -275,7 +294,13 @@ class FtCorrection:
 
 # ---------------------------------------------------------------- distribution
 def distribute_average(F_tol: float) -> tuple[float, float]:
-    """(F1, F2) = (F_tol/2, F_tol/2) [N]: the paper's average distribution."""
+    """(F1, F2) = (F_tol/2, F_tol/2) [N]: the paper's average distribution.
+
+    Parameters
+    ----------
+    F_tol : float
+        Demanded total tug braking force [N].
+    """
     h = 0.5 * F_tol
     return h, h
 
@@ -337,7 +362,18 @@ def adhesion_limits(v: float, F_N1: float, F_N2: float, scale1: float, scale2: f
                     margin: float) -> tuple[float, float, float, float]:
     """(F1_max, F2_max, λ*_1, λ*_2): η·μ*·F_N per axle [N] and the peak slips [-].
 
-    ``margin`` is η (``ControlParams.adhesion_margin``).
+    Parameters
+    ----------
+    v : float
+        Estimated tug speed [m/s].
+    F_N1, F_N2 : float
+        Dynamic axle loads, front and rear [N] (a negative load counts as 0).
+    scale1, scale2 : float
+        Surface friction scales under the front and rear axle [-] (1 on a dry runway).
+    tp : TireParams
+        The tug tyre (``params.tug_tire``).
+    margin : float
+        Adhesion margin η [-] (``ControlParams.adhesion_margin``).
     """
     lam1, mu1 = tire_mod.peak(v, tp, scale1)
     if scale2 == scale1:
@@ -349,7 +385,21 @@ def adhesion_limits(v: float, F_N1: float, F_N2: float, scale1: float, scale2: f
 
 # ------------------------------------------------------------------ slip
 def target_slip(F: float, F_n: float, v: float, tp, scale: float = 1.0) -> tuple[float, bool]:
-    """(λ target, saturated): the stable-branch slip giving braking force ``F`` [N] (``tire.inverse_slip``)."""
+    """(λ target, saturated): the stable-branch slip giving braking force ``F`` [N] (``tire.inverse_slip``).
+
+    Parameters
+    ----------
+    F : float
+        Demanded braking force of the wheel [N].
+    F_n : float
+        Normal load of the wheel [N].
+    v : float
+        Estimated tug speed [m/s].
+    tp : TireParams
+        The tug tyre (``params.tug_tire``).
+    scale : float, optional
+        Surface friction scale [-] (1 on a dry runway).
+    """
     lam, sat = tire_mod.inverse_slip(F, F_n, v, tp, scale)
     return float(lam), bool(sat)
 
@@ -359,7 +409,16 @@ def measured_slip(v: float, omega: float, R: float, v_floor: float) -> float:
 
     .. math:: \lambda = (v - \omega R)/\max(v, v_{floor})
 
-    ``v_floor`` [m/s] is ``ControlParams.slip_speed_floor``.
+    Parameters
+    ----------
+    v : float
+        Estimated tug speed [m/s].
+    omega : float
+        Measured wheel spin rate [rad/s].
+    R : float
+        Wheel radius [m].
+    v_floor : float
+        Low-speed guard of the denominator [m/s] (``ControlParams.slip_speed_floor``).
     """
     return (v - omega * R) / (v if v > v_floor else v_floor)
 
@@ -367,7 +426,12 @@ def measured_slip(v: float, omega: float, R: float, v_floor: float) -> float:
 def slip_filter_alpha(period: float, tau: float) -> float:
     """Gain of the exact discretisation of the slip filter over one period, 1 − exp(−T/τ) (1 if τ ≤ 0).
 
-    ``tau`` [s] is ``ControlParams.slip_filter_tau``.
+    Parameters
+    ----------
+    period : float
+        Control period T [s].
+    tau : float
+        Time constant τ of the filter [s] (``ControlParams.slip_filter_tau``; ≤ 0: no filter).
     """
     return 1.0 if tau <= 0.0 else 1.0 - math.exp(-period / tau)
 
@@ -380,6 +444,13 @@ class SlipPID:
     ``u_max`` with e > 0 or below 0 with e < 0; I is clamped to [0, u_max]; the output
     is clipped to [0, u_max]. ė is the backward difference of e over one period.
     Gains are passed per call so that the fuzzy PID can adapt them.
+
+    Parameters
+    ----------
+    period : float
+        Control period T [s].
+    u_max : float
+        Upper output limit [Pa] (the tug's ``brakes.tug_pressure_max``).
     """
 
     __slots__ = ("T", "u_max", "I", "e_prev", "started")
@@ -390,16 +461,39 @@ class SlipPID:
         self.reset()
 
     def reset(self) -> None:
+        """Zero the integrator and the previous error; the next :meth:`rate` is 0."""
         self.I = 0.0
         self.e_prev = 0.0
         self.started = False
 
     def rate(self, e: float) -> float:
-        """ė [1/s] of this period's error (0 on the first call after a reset)."""
+        """ė [1/s] of this period's error (0 on the first call after a reset).
+
+        Parameters
+        ----------
+        e : float
+            This period's slip error λ* − λ [-].
+        """
         return (e - self.e_prev) / self.T if self.started else 0.0
 
     def step(self, e: float, ec: float, kp: float, ki: float, kd: float, integrate: bool = True) -> float:
-        """One period: output [Pa] for error ``e``, its rate ``ec`` [1/s] and the gains."""
+        """One period: output [Pa] for error ``e``, its rate ``ec`` [1/s] and the gains.
+
+        Parameters
+        ----------
+        e : float
+            Slip error λ* − λ [-].
+        ec : float
+            Its rate ė [1/s] (:meth:`rate`).
+        kp : float
+            Proportional gain [Pa] (pressure per unit slip error).
+        ki : float
+            Integral gain [Pa/s].
+        kd : float
+            Derivative gain [Pa·s].
+        integrate : bool, optional
+            False holds the integrator this period (the low-speed hand-over).
+        """
         u_max = self.u_max
         I_new = self.I + ki * e * self.T if integrate else self.I
         u = kp * e + I_new + kd * ec
@@ -460,11 +554,19 @@ class WheelSlipLoop:
         self.lam_f = None
 
     def reset(self) -> None:
+        """Reset the PID and restart the measurement filter at the next raw slip."""
         self.pid.reset()
         self.lam_f = None
 
     def filter(self, lam_raw: float) -> float:
-        """Advance the measurement filter with this period's raw slip; the filtered slip."""
+        """Advance the measurement filter with this period's raw slip; the filtered slip [-].
+
+        Parameters
+        ----------
+        lam_raw : float
+            This period's raw measured slip [-] (:func:`measured_slip`); the first
+            call after a reset starts the filter there.
+        """
         lf = self.lam_f
         lf = lam_raw if lf is None else lf + self.alpha * (lam_raw - lf)
         self.lam_f = lf
@@ -473,8 +575,16 @@ class WheelSlipLoop:
     def step(self, lam_ref: float, lam_raw: float, F_n: float, integrate: bool = True) -> float:
         """Pressure command [Pa] for the target ``lam_ref`` and the raw measured slip ``lam_raw``.
 
-        ``F_n`` [N] is the wheel's normal load (load schedule); ``integrate=False`` holds the
-        integrator (the low-speed hand-over).
+        Parameters
+        ----------
+        lam_ref : float
+            Target slip λ* [-] (:func:`target_slip`).
+        lam_raw : float
+            Raw measured slip [-], filtered here (:meth:`filter`).
+        F_n : float
+            The wheel's normal load [N], for the load schedule of the fuzzy PID.
+        integrate : bool, optional
+            False holds the integrator (the low-speed hand-over).
         """
         e = lam_ref - self.filter(lam_raw)
         pid = self.pid
@@ -499,6 +609,21 @@ def slip_loop(kind: str, params: Params, period: float, gains: dict, surface=Non
     """The slip loop of a method: ``kind`` is ``"pi"`` (ZN PI, fixed) or ``"fuzzy"`` (fuzzy PID).
 
     Its constants come from ``params.control`` (:class:`params.ControlParams`).
+
+    Parameters
+    ----------
+    kind : str
+        ``"pi"`` or ``"fuzzy"``.
+    params : Params
+        The parameter set (``params.control`` and ``brakes.tug_pressure_max``).
+    period : float
+        Control period [s].
+    gains : dict
+        Tuned gains (``tune.gains_for(params)``): ``kp`` [Pa], ``ki`` [Pa/s],
+        ``ultimate_period_s`` [s] and, for the load schedule, ``experiment.normal_load_N`` [N].
+    surface : callable, optional
+        Fuzzy surface ``(e_n, ec_n) -> (ΔKp, ΔKi, ΔKd)`` (default ``fuzzy.get_surface()``);
+        not used by ``"pi"``.
     """
     p_max = float(params.brakes.tug_pressure_max)
     c = params.control
@@ -526,6 +651,7 @@ class FollowUpController(Controller):
     name : str
         ``avg-pi``, ``avg-fuzzy`` or ``opt-fuzzy``.
     params : Params
+        The parameter set (masses, tug tyre and brakes, ``params.control``).
     period : float
         Control period [s].
     gains : dict
@@ -872,7 +998,20 @@ class NoBraking(Controller):
 def make_controller(name: str, params: Params, period: float, gains: dict | None = None):
     """The controller called ``name`` (one of ``params.CONTROLLERS``); ``gains`` as for
     :class:`FollowUpController`, needed by every controller but ``none`` (the caller gets
-    them from ``tune.gains_for``; ``tune.make_tuned_controller`` does so by default)."""
+    them from ``tune.gains_for``; ``tune.make_tuned_controller`` does so by default).
+
+    Parameters
+    ----------
+    name : str
+        ``none`` or one of :data:`METHODS` (``avg-pi``, ``avg-fuzzy``, ``opt-fuzzy``);
+        another name raises ``ParamError``.
+    params : Params
+        The parameter set.
+    period : float
+        Control period [s].
+    gains : dict, optional
+        Tuned gains (``tune.gains_for(params)``); not used by ``none``.
+    """
     if name == "none":
         return NoBraking(params, period)
     if name not in CONTROLLERS or name not in METHODS:
@@ -887,6 +1026,18 @@ def measure_step_cost(name: str = "opt-fuzzy", params: Params | None = None, cal
 
     The input is a braking state at 8 m/s with the standard static loads and a demand of
     about half the adhesion, varied slightly per call so that nothing is cached.
+
+    Parameters
+    ----------
+    name : str, optional
+        Controller name (:func:`make_controller`).
+    params : Params, optional
+        The parameter set (default: the default preset).
+    calls : int, optional
+        Number of timed calls.
+    gains : dict, optional
+        Tuned gains of the controller (``tune.gains_for(params)``), needed by every
+        controller but ``none``.
     """
     params = preset() if params is None else params
     ctl = make_controller(name, params, params.sim.timestep * params.sim.control_substeps, gains)

@@ -283,7 +283,20 @@ CACHE_SUBDIR = "aeotts-mj"
 
 
 def table_set(output: str, e_label: str, ec_label: str) -> str:
-    """The consequent set of ``output`` for the rule (e = ``e_label``, ec = ``ec_label``)."""
+    """The consequent set of ``output`` for the rule (e = ``e_label``, ec = ``ec_label``).
+
+    Parameters
+    ----------
+    output : str
+        Output label, one of :data:`OUTPUTS` (``dkp``, ``dki``, ``dkd``).
+    e_label, ec_label : str
+        Sets of the slip error and of its rate, each one of :data:`LABELS`.
+
+    Returns
+    -------
+    str
+        One of :data:`LABELS`.
+    """
     return RULE_TABLES[output][LABELS.index(e_label)][LABELS.index(ec_label)]
 
 
@@ -427,7 +440,15 @@ class FuzzySurface:
 
     @classmethod
     def from_array(cls, grid: np.ndarray, source: str = "computed") -> "FuzzySurface":
-        """A surface from an ``(n, n, 3)`` array of node values (axis 0: e, axis 1: ec)."""
+        """A surface from an ``(n, n, 3)`` array of node values (axis 0: e, axis 1: ec).
+
+        Parameters
+        ----------
+        grid : numpy.ndarray
+            Node values, shape ``(n, n, 3)``, last axis (dkp, dki, dkd) [-].
+        source : str, optional
+            Where the values came from (as in :class:`FuzzySurface`).
+        """
         grid = np.asarray(grid, dtype=np.float64)
         if grid.ndim != 3 or grid.shape[0] != grid.shape[1] or grid.shape[2] != 3:
             raise ValueError(f"expected an (n, n, 3) array, got shape {grid.shape}")
@@ -479,6 +500,11 @@ def build_surface(n: int = GRID_POINTS) -> FuzzySurface:
     """Compute a :class:`FuzzySurface` with skfuzzy on an ``n × n`` grid (no cache).
 
     About 0.6 ms a node here: ~9 s for the default 121 × 121 grid.
+
+    Parameters
+    ----------
+    n : int, optional
+        Nodes per axis (≥ 2; default :data:`GRID_POINTS`).
     """
     if n < 2:
         raise ValueError(f"a surface needs at least 2 nodes per axis, got {n}")
@@ -496,6 +522,11 @@ def cache_key(n: int = GRID_POINTS) -> str:
 
     The rule tables, the set shapes, the universe bounds and sampling, the
     defuzzification, the grid size, the skfuzzy version and :data:`CACHE_FORMAT`.
+
+    Parameters
+    ----------
+    n : int, optional
+        Nodes per axis of the surface (default :data:`GRID_POINTS`).
     """
     spec = {
         "format": CACHE_FORMAT,
@@ -524,7 +555,15 @@ def default_cache_dir() -> Path:
 
 
 def cache_path(n: int = GRID_POINTS, cache_dir: Path | str | None = None) -> Path:
-    """The cache file of the ``n × n`` surface in ``cache_dir`` (default :func:`default_cache_dir`)."""
+    """The cache file of the ``n × n`` surface in ``cache_dir`` (default :func:`default_cache_dir`).
+
+    Parameters
+    ----------
+    n : int, optional
+        Nodes per axis of the surface (default :data:`GRID_POINTS`).
+    cache_dir : path, optional
+        Directory of the cache files; default :func:`default_cache_dir`.
+    """
     directory = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     return directory / f"fuzzy-surface-n{n}-{cache_key(n)[:CACHE_NAME_HASH_CHARS]}.json"
 
