@@ -118,13 +118,11 @@ import numpy as np
 from aeotts_mj.core.lazy import LazyModule
 
 __all__ = [
-    "LABELS", "INPUTS", "OUTPUTS", "UNIVERSE_MIN", "UNIVERSE_MAX", "SET_SPACING", "SHOULDER_OUTER",
-    "INPUT_UNIVERSE_POINTS", "OUTPUT_UNIVERSE_POINTS", "DEFUZZIFY_METHOD", "MEMBERSHIP",
+    "LABELS", "INPUTS", "OUTPUTS", "UNIVERSE_MIN", "UNIVERSE_MAX", "SET_SPACING", "MEMBERSHIP",
     "SET_CENTROIDS", "DKP_TABLE", "DKI_TABLE", "DKD_TABLE", "RULE_TABLES", "GRID_POINTS",
-    "CACHE_FORMAT", "CACHE_DIR_ENV", "NO_CACHE_ENV", "CACHE_NAME_HASH_CHARS", "SURFACE_LRU_SIZE",
-    "CACHE_SUBDIR", "table_set", "build_control_system", "skfuzzy_compute", "skfuzzy_compute_array",
-    "FuzzySurface", "build_surface", "cache_key", "default_cache_dir", "cache_path",
-    "load_or_build_surface", "get_surface", "measure",
+    "CACHE_DIR_ENV", "NO_CACHE_ENV", "table_set", "build_control_system", "skfuzzy_compute",
+    "skfuzzy_compute_array", "FuzzySurface", "build_surface", "cache_key", "default_cache_dir",
+    "cache_path", "load_or_build_surface", "get_surface", "measure",
 ]
 
 skfuzzy = LazyModule("skfuzzy")
