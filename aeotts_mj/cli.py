@@ -108,6 +108,9 @@ def _load_params(args):
     speed = getattr(args, "speed_kmh", None)
     if speed is not None:
         sets.append(f"sim.initial_speed={speed / KMH_PER_MPS!r}")
+    sensing = getattr(args, "sensing", None)
+    if sensing is not None:
+        sets.append(f'sensing.model="{sensing}"')
     return load_params(getattr(args, "params", None), getattr(args, "preset", "paper"), sets=sets)
 
 
@@ -148,7 +151,6 @@ def _runway(args, params):
 def _provenance(args, params, runway: dict) -> dict:
     """What produced a run (every output of ``aeotts run`` carries it)."""
     from aeotts_mj.core.params import digest
-    from aeotts_mj.core.result import SENSING_MODEL
     pfile = getattr(args, "params", None)
     return {"aeotts_version": __version__, "preset": args.preset,
             "params_file": str(Path(pfile).resolve()) if pfile else None,
@@ -157,7 +159,7 @@ def _provenance(args, params, runway: dict) -> dict:
             "params_digest": digest(params), **runway,
             "initial_speed_mps": params.sim.initial_speed,
             "command_line": shlex.join(["aeotts", *getattr(args, "argv", [])]),
-            "sensing_model": SENSING_MODEL,
+            "sensing_model": params.sensing.model,
             "estimator": getattr(args, "estimator", None) or "ukf"}
 
 
@@ -627,6 +629,16 @@ def _case_args(sp) -> None:
     sp.add_argument("--speed-kmh", type=_speed_kmh, metavar="V",
                     help="initial (towing) speed [km/h], sets sim.initial_speed (default: the preset's, 40 km/h)")
     sp.add_argument("--set", action="append", metavar="GROUP.FIELD=VALUE", default=[], help=SET_HELP)
+    sp.add_argument("--sensing", choices=SENSING_CHOICES, help=SENSING_HELP + " (default: the preset's, "
+                    "sensing.model)")
+
+
+SENSING_CHOICES = ("oracle", "onboard")
+"""The sensing models of --sensing (``interface.SENSING_MODELS``)."""
+
+SENSING_HELP = ("what the tug's computer receives: oracle (the paper's: the true tyre loads, surface friction "
+                "and brake onset) or onboard (only what the tug measures; loads, friction and onset estimated; "
+                "docs/sensing.md); sets sensing.model")
 
 
 def _duration(text: str) -> float:
@@ -711,6 +723,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--jobs", type=_jobs, help=JOBS_HELP)
     sp.add_argument("--seed", type=_seed, default=1, help="runway and sensor-noise seed (default 1)")
     sp.add_argument("--no-recordings", action="store_true", help="skip the Rerun recordings")
+    sp.add_argument("--sensing", choices=SENSING_CHOICES, default="oracle",
+                    help=SENSING_HELP + " for every case of the paper's tables and variants (default: oracle, the "
+                    "paper's assumption)")
     sp.add_argument("--controller", action="append", default=[], metavar="FILE.py:CLASS",
                     help="also run a user's controller (path/to/file.py:ClassName or package.module:ClassName, "
                     "written against aeotts_mj.control.interface; repeatable) in the headline variant on every case of "

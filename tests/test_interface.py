@@ -44,7 +44,7 @@ def test_builtin_controllers_implement_the_interface(paper, name):
 def test_ukf_implements_the_estimator_interface():
     assert issubclass(E.UKFEstimator, I.Estimator)
     assert E.Estimate is I.Estimate
-    assert I.INTERFACE_VERSION == "1"
+    assert I.INTERFACE_VERSION == "2"   # version 2: the onboard sensing model (interface.INTERFACE_VERSION)
 
 
 def test_interface_records_are_frozen():
@@ -89,10 +89,14 @@ def test_controller_receives_only_measurements(paper):
     # the fields the interface documents, nothing more (no MjData, model or plant)
     assert [f.name for f in dataclasses.fields(m)] == ["t", "t_onset", "estimate", "omega_meas",
                                                        "brake_pressure_Pa", "brake_torque_Nm",
-                                                       "speed_meas", "oracle"]
+                                                       "speed_meas", "oracle", "sensing"]
+    assert m.sensing == "oracle" and m.oracle is not None     # the paper's model's sensing
     assert not hasattr(m, "__dict__")                       # slots: nothing can be attached
     for path, v in _leaves(m):
-        # plain numbers only (numpy.float64 is a float): no array, MuJoCo or plant object
+        # plain numbers only (numpy.float64 is a float): no array, MuJoCo or plant object;
+        # the one string is the sensing model's name
+        if path.endswith("sensing"):
+            continue
         assert v is None or isinstance(v, (float, int)), f"{path} is a {type(v).__name__}"
     assert type(m.estimate) is I.Estimate and type(m.oracle) is I.Oracle
     # the extra diagnostic is recorded in memory, not in the CSV's fixed columns

@@ -241,7 +241,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from aeotts_mj.control.friction import FrictionEstimator, wet_prior
 from aeotts_mj.control.interface import Estimate, Estimator
+from aeotts_mj.control.loads import LoadEstimator
 from aeotts_mj.core import compiled as jit
 from aeotts_mj.core.params import ESTIMATOR_MIN_RATE, G, ParamError, Params, longitudinal_masses
 from aeotts_mj.laws.lugre import bristle_beta, bristle_update_mean, stribeck_g
@@ -379,6 +381,22 @@ class UKFEstimator(Estimator):
         sp = params.sensors
         self.sa, self.sw = accel_noise_std(sp, T), sp.wheel_speed_noise_std   # z is the mean over T
         self._var_a1 = self.sa ** 2 + (2.0 * self.J3 * self.sw / (T * self.R1) / self.m1) ** 2
+        # the onboard sensing model (docs/sensing.md, module docstring "Onboard"): the loads
+        # and the surface are estimated, the main wheel is seen only through a data link
+        sg = params.sensing
+        self.onboard = sg.model == "onboard"
+        self.main_known = (not self.onboard) or sg.data_link
+        if self.onboard:
+            # the brake torques are sensed (torque gain × transducer reading): their noise enters F1 + F2
+            sT = params.brakes.tug_torque_gain * sg.brake_pressure_noise_std
+            self._var_a1 += 2.0 * (sT / (self.R1 * self.m1)) ** 2
+            self._loads = LoadEstimator(params, params.load_estimator, T)
+            prior = wet_prior(params.tug_tire, params.wet)
+            self._fric = tuple(FrictionEstimator(params.tug_tire, self.R1, self.J3, T, self.sw,
+                                                 params.friction_estimator, prior) for _ in range(2))
+            s_prior = prior(params.sim.initial_speed)
+            self._s_hat = (s_prior, s_prior)
+            self._s_excited = False
         self._sd_vr = self.R2 * self.sw / math.sqrt(2.0)
         self.Q_F_clamped = ep.force_process_std_clamped ** 2 * T
         self.Q_F_lifted = ep.force_process_std ** 2 * T
@@ -423,6 +441,8 @@ class UKFEstimator(Estimator):
             (ep.alpha ** 2 * (5 + ep.kappa) - 5) + 5, self.m1, self.m2, self._s0, self._s1, self._s2, T,
             self._muc, self._dmu, self._ivs, self._psi, _SLOPE_DV, self._sd_vr, self._f3_rel,
             self.sa ** 2, *np.diag(P_JITTER).tolist())
+        if not self.main_known:     # no main-wheel model: the aircraft accelerometer does not measure H
+            self._kc[25] = UNMEASURED_ACCEL_VAR
         # inputs of the current step, read by fx and hx (plain floats)
         self.F12 = 0.0            # F1 + F2 [N]
         self.dbar = 0.0           # step mean of δ [N]
@@ -683,11 +703,26 @@ class UKFEstimator(Estimator):
         T = self.T
         ukf = self.ukf
         om_prev, N_prev = self._om_prev, self._N_prev
-        N1, N2, N3 = normal_loads
+        if normal_loads is None:        # onboard: the loads from the last estimate's accelerations and force
+            e = self.last
+            le = self._loads.step(e.a1, e.a2, e.Ft)
+            N1, N2, N3 = le.front, le.rear, le.main
+        else:
+            N1, N2, N3 = normal_loads
+        if scales is None:              # onboard: the surface under the tug from its friction estimates
+            s1, s2 = self._s_hat
+            scales = (s1, s2, 0.5 * (s1 + s2))
+        if not self.main_known:         # no link: a free-rolling stand-in, unused (N3 = 0 below)
+            omega = (omega[0], omega[1], ukf.x[2].item() / self.R2)
         # ---- inputs of this step
         v1_prior = ukf.x[1].item()
         F1, var1 = self._tug_force(Tb1, omega[0], om_prev[0], 0.5 * (N1 + N_prev[0]), v1_prior, scales[0])
         F2, var2 = self._tug_force(Tb2, omega[1], om_prev[1], 0.5 * (N2 + N_prev[1]), v1_prior, scales[1])
+        if self.onboard:                # the friction of the tug's tyres, from this step's wheel equations
+            fe1 = self._fric[0].step(max(Tb1, 0.0), omega[0], v1_prior, 0.5 * (N1 + N_prev[0]))
+            fe2 = self._fric[1].step(max(Tb2, 0.0), omega[1], v1_prior, 0.5 * (N2 + N_prev[1]))
+            self._s_hat = (fe1.scale, fe2.scale)
+            self._s_excited = fe1.excited or fe2.excited
         theta = ((N1 - self._N10) / self._k1 - (N2 - self._N20) / self._k2) / self._wheelbase
         F_GF = N1 + N2 - self._m1g
         delta = theta * F_GF
@@ -697,7 +732,7 @@ class UKFEstimator(Estimator):
         self.dbar = 0.5 * (delta + self._delta_prev)
         self.z1, self.z2 = z1, z2
         self.wR3 = 0.5 * (omega[2] + om_prev[2]) * self.R2
-        self.N3 = 0.5 * (N3 + N_prev[2])
+        self.N3 = 0.5 * (N3 + N_prev[2]) if self.main_known else 0.0
         self.scale3 = scales[2]
         # ---- noise of this step
         Q, R = self.Q, self.R
@@ -717,7 +752,7 @@ class UKFEstimator(Estimator):
             v2m = ukf.x[2].item() + (T - self._c1) * z2
             F3c, Fp, Fm = self._f3_many([v2m, v2m + _SLOPE_DV, v2m - _SLOPE_DV], 0.0)
             var_F3 = ((Fp - Fm) / (2.0 * _SLOPE_DV) * self._sd_vr) ** 2 + (self._f3_rel * F3c) ** 2
-            R[1, 1] = self.sa ** 2 + var_F3 / (self.m2 * self.m2)
+            R[1, 1] = self.sa ** 2 + var_F3 / (self.m2 * self.m2) if self.main_known else UNMEASURED_ACCEL_VAR
         # ---- the UKF step
         zv = self._zvec
         zv[0], zv[1] = z1, z2
@@ -754,16 +789,22 @@ class UKFEstimator(Estimator):
         self.zb = zb if math.isfinite(zb) else 0.0
         var_acc = (self.m2 * self.sa) ** 2 + P[0, 0].item()
         w = var_F3 / (var_F3 + var_acc)
-        F3 = w * (H_mean - self.m2 * z2) + (1.0 - w) * F3_model
+        F3 = w * (H_mean - self.m2 * z2) + (1.0 - w) * F3_model if self.main_known else H_mean - self.m2 * z2
         self._om_prev = (omega[0], omega[1], omega[2])
         self._N_prev = (N1, N2, N3)
         self._theta_prev = theta
         self._delta_prev = delta
         # the project's Ft is the world-horizontal force of the paper's Eqs. 1-2 (plant.Ft):
         # the filter's tug-axis state plus the pitch term δ = θ1·F_GF
-        est = Estimate(t=float(t), Ft=Ft + delta, v1=v1, v2=v2, x1=x1, x2=x2, F1=F1, F2=F2, F3=F3,
-                       a1=(-H_mean - self.F12) / self.m1, a2=(H_mean - F3) / self.m2, H=Ft + delta,
-                       Ft_axis=Ft)
+        if self.onboard:
+            est = Estimate(t=float(t), Ft=Ft + delta, v1=v1, v2=v2, x1=x1, x2=x2, F1=F1, F2=F2, F3=F3,
+                           a1=(-H_mean - self.F12) / self.m1, a2=(H_mean - F3) / self.m2, H=Ft + delta,
+                           Ft_axis=Ft, N1=N1, N2=N2, s1=self._s_hat[0], s2=self._s_hat[1],
+                           s_excited=self._s_excited)
+        else:
+            est = Estimate(t=float(t), Ft=Ft + delta, v1=v1, v2=v2, x1=x1, x2=x2, F1=F1, F2=F2, F3=F3,
+                           a1=(-H_mean - self.F12) / self.m1, a2=(H_mean - F3) / self.m2, H=Ft + delta,
+                           Ft_axis=Ft)
         self.last = est
         return est
 
@@ -902,6 +943,13 @@ measurement map (``_measurement_map``), F1 + F2, the masses, the speed shift c1�
 the tyre model (3): ω3·R2, σ0, σ1, σ2, T, z0, scale, μ_c, μ_s − μ_c, 1/v_s, ψ, κ·|ω3·R2| and
 −N̄3 (``_f3_many``'s names); for R[1, 1] the speed shift (T − c1)·z2 of the slope's speed,
 ``_SLOPE_DV``, R2·σ_ω/√2, ``f3_model_rel_std`` and σ_a²; the diagonal of :data:`P_JITTER`."""
+
+UNMEASURED_ACCEL_VAR = 1.0e6
+"""R of the aircraft accelerometer's row when the tug has no model of the main tyre force
+(``onboard`` without a data link) [(m/s²)²]: σ = 1000 m/s² against innovations of about
+0.1 m/s², so the row's Kalman gain is 1e-8 of an informed one and ẍ2 only drives the
+aircraft speed's propagation (the clamp's force is then pinned by the tug's own
+equation, z1 = (−H − F1 − F2)/m1, with F1, F2 from the sensed torques)."""
 
 KERNEL_OK, KERNEL_CHOLESKY, KERNEL_SINGULAR, KERNEL_NONFINITE = 0, 1, 2, 3
 """Return codes of :func:`_ukf_kernel`: done; a sigma-point Cholesky failed; the

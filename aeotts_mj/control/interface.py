@@ -53,18 +53,25 @@ __all__ = ["INTERFACE_VERSION", "SENSING_MODELS", "DEFAULT_SENSING", "RECORDED_D
            "controller_label", "controller_file_label", "load_estimator", "estimator_factory",
            "EstimateError", "check_estimate", "longitudinal_masses"]
 
-INTERFACE_VERSION = "1"
+INTERFACE_VERSION = "2"
 """Version of this interface. A change of a field's name, meaning or unit, or of a method's
-signature, makes a new version; adding an optional field does not."""
+signature, makes a new version; adding an optional field does not. Version 2 (the
+``onboard`` sensing model): under it :attr:`Measurements.oracle` is None,
+:attr:`Measurements.t_onset` is the onset as the tug knows it (inf before), the main
+wheel's entry of ``omega_meas`` is NaN without a data link, and an :class:`Estimator`
+gets None for the normal loads and the surface scales; the :class:`Estimate` gains the
+optional load and friction estimates. A version-1 controller runs unchanged under
+``oracle``."""
 
-SENSING_MODELS = ("oracle",)
-"""The sensing models a run may have: ``"oracle"`` gives :attr:`Measurements.oracle` (the
-true tyre normal loads and surface friction scales, the paper's inputs u), the only one
-today; a model without it (an onboard load estimate) gets ``oracle=None``."""
+SENSING_MODELS = ("oracle", "onboard")
+"""The sensing models (``SensingParams.model``; docs/sensing.md): ``"oracle"`` gives
+:attr:`Measurements.oracle` (the true tyre normal loads and surface friction scales, the
+paper's inputs u) and the true brake onset; ``"onboard"`` gives only what the tug measures
+(``oracle=None``): its loads and the friction are estimated."""
 
 DEFAULT_SENSING = "oracle"
-"""The sensing model of every run today (the paper's: its controllers take the loads and
-the surface as known inputs)."""
+"""The sensing model of a parameter set that does not name one (the paper's: its
+controllers take the loads and the surface as known inputs)."""
 
 RECORDED_DIAGNOSTICS = {
     "required_force_N": "required_force_N",
@@ -101,6 +108,14 @@ class Estimate:
         World-horizontal coupling force [N].
     Ft_axis : float
         The towing force along the tug's axis [N] (the UKF's state).
+    N1, N2 : float or None
+        Estimated normal loads of the tug's front and rear tyres [N] (``onboard``; None
+        when the loads are given, ``oracle``).
+    s1, s2 : float or None
+        Estimated surface friction scales under the tug's front and rear tyres [-]
+        (``onboard``: the conservative prior until the estimate is excited).
+    s_excited : bool or None
+        Whether the friction estimate is excited (observable) this step.
     """
 
     t: float
@@ -116,10 +131,21 @@ class Estimate:
     a2: float
     H: float
     Ft_axis: float = 0.0
+    N1: float | None = None
+    N2: float | None = None
+    s1: float | None = None
+    s2: float | None = None
+    s_excited: bool | None = None
 
     def __iter__(self):
-        """The values of the fields in their order (as the named tuple of before version 1)."""
-        return iter([getattr(self, name) for name in self.__slots__])
+        """The values of the thirteen state fields t … Ft_axis in their order (as the named
+        tuple of before version 1); the optional onboard estimates N1 … s_excited are not
+        part of it."""
+        return iter([getattr(self, name) for name in _STATE_FIELDS])
+
+
+_STATE_FIELDS = ("t", "Ft", "v1", "v2", "x1", "x2", "F1", "F2", "F3", "a1", "a2", "H", "Ft_axis")
+"""The fields of an :class:`Estimate` that every estimator gives (its iteration order)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,23 +175,30 @@ class Measurements:
     t : float
         Time at the end of the period's physics steps [s].
     t_onset : float
-        The pilot's brake onset time [s] (``params.sim.brake_onset``).
+        The pilot's brake onset as the tug knows it [s]: the true onset
+        (``params.sim.brake_onset``) under ``oracle``; under ``onboard`` the data link's
+        report (onset + latency) or, without a link, the time the estimator detected the
+        aircraft's braking (:func:`aeotts_mj.control.onset.OnsetDetector`); ``inf`` before.
     estimate : Estimate or None
         The estimator's output for this period (None: the run has no estimator).
     omega_meas : (float, float, float)
-        Measured spin rates of the tug front, tug rear and aircraft main wheels [rad/s].
+        Measured spin rates of the tug front, tug rear and aircraft main wheels [rad/s]
+        (``onboard``: the main wheel's from the data link, NaN without one).
     brake_pressure_Pa : (float, float)
-        Pressures of the tug's front and rear brakes [Pa], as sensed: today the brake
-        actuators' true state after the previous period's command (no sensor model).
+        Pressures of the tug's front and rear brakes [Pa], as sensed: ``oracle``, the
+        brake actuators' true state after the previous period's command; ``onboard``, the
+        pressure transducers' readings (``laws.sensors.OnboardSensors``).
     brake_torque_Nm : (float, float)
         Torque capacities of the tug's front and rear brakes at those pressures [N·m]
-        (sensed like ``brake_pressure_Pa``).
+        (``onboard``: the torque gain times the sensed pressure).
     speed_meas : float
         The tug speed as the tug knows it [m/s]: the estimate's ``v1``, or, without an
         estimator, the true tug speed.
     oracle : Oracle or None
         The true loads and surface (:class:`Oracle`), given by the ``"oracle"`` sensing
-        model (every run today); None under a sensing model without them.
+        model; None under ``"onboard"``.
+    sensing : str
+        The run's sensing model (:data:`SENSING_MODELS`).
     """
 
     t: float
@@ -176,6 +209,7 @@ class Measurements:
     brake_torque_Nm: tuple[float, float]
     speed_meas: float
     oracle: Oracle | None = None
+    sensing: str = DEFAULT_SENSING
 
 
 @dataclass(frozen=True, slots=True)
@@ -259,8 +293,8 @@ class Estimator(abc.ABC):
 
     @abc.abstractmethod
     def step(self, t: float, accel: tuple[float, float], omega: tuple[float, float, float],
-             normal_loads: tuple[float, float, float], tug_brake_torques: tuple[float, float],
-             scales: tuple[float, float, float], braking: bool) -> Estimate | None:
+             normal_loads: tuple[float, float, float] | None, tug_brake_torques: tuple[float, float],
+             scales: tuple[float, float, float] | None, braking: bool) -> Estimate | None:
         """One control period's estimate.
 
         Parameters
@@ -271,14 +305,16 @@ class Estimator(abc.ABC):
             Measured mean accelerations of tug and aircraft over the period [m/s²].
         omega : (float, float, float)
             Measured spin rates of the tug front, tug rear and main wheels [rad/s].
-        normal_loads : (float, float, float)
-            Tyre normal loads F_N1, F_N2, F_N3 [N] (oracle: the true loads).
+        normal_loads : (float, float, float) or None
+            Tyre normal loads F_N1, F_N2, F_N3 [N]: the true loads (``oracle``), None
+            (``onboard``: the estimator estimates them).
         tug_brake_torques : (float, float)
             Torque capacities of the tug's front and rear brakes over the period [N·m].
-        scales : (float, float, float)
-            Surface friction scale per wheel [-] (oracle: the true surface).
+        scales : (float, float, float) or None
+            Surface friction scale per wheel [-]: the true surface (``oracle``), None
+            (``onboard``).
         braking : bool
-            Whether the pilot's braking has begun.
+            Whether the pilot's braking has begun, as the tug knows it (:attr:`Measurements.t_onset`).
 
         Returns
         -------
@@ -469,6 +505,10 @@ def estimator_factory(cls: type) -> Callable[[Params, float, Any], Any]:
     return build
 
 
+_OPTIONAL_ESTIMATE_FIELDS = frozenset({"N1", "N2", "s1", "s2", "s_excited"})
+"""The :class:`Estimate` fields an estimator may leave None."""
+
+
 class EstimateError(ValueError):
     """An estimator's ``step`` raised or returned something that is not an estimate; the
     message names the estimator's class (a run turns it into a simulation failure)."""
@@ -496,6 +536,8 @@ def check_estimate(est: Any, who: str) -> Estimate | None:
                             f"aeotts_mj.control.interface.Estimate or None")
     for name in Estimate.__slots__:
         v = getattr(est, name)
+        if v is None and name in _OPTIONAL_ESTIMATE_FIELDS:
+            continue
         # a NaN or an infinity fails isfinite; a non-number raises TypeError
         try:
             ok = math.isfinite(v)

@@ -33,7 +33,7 @@ __all__ = [
     "G", "ESTIMATOR_MIN_RATE", "FUZZY_Q_MAX", "ParamError", "UNIT_BOUNDS", "P", "TugParams",
     "AircraftParams", "GearParams", "PuhsParams", "TireParams", "MAIN_TIRE_CONTACT_LENGTH",
     "MAIN_TIRE_KAPPA", "MAIN_TIRE_INFLATION", "WetParams", "RunwayParams", "BrakeParams",
-    "SensorParams", "EstimatorParams", "FrictionEstimatorParams", "LoadEstimatorParams",
+    "SensorParams", "SensingParams", "EstimatorParams", "FrictionEstimatorParams", "LoadEstimatorParams",
     "ControlParams", "SimParams", "Params", "Condition",
     "CONDITIONS", "CONTROLLERS", "PRESETS", "get_condition", "longitudinal_masses", "validate",
     "apply_overrides", "set_dotted", "read_toml", "parse_set", "merge_overrides", "digest",
@@ -331,6 +331,42 @@ class SensorParams:
                                      check="nonnegative")
 
 
+# ----------------------------------------------------------------------- sensing
+@dataclass(frozen=True)
+class SensingParams:
+    """What the tug's computer receives each control period: the sensing model (docs/sensing.md).
+
+    ``oracle`` is the paper's assumption: the estimator and the controllers are also given
+    every tyre's true normal load and the true surface friction scale (the paper's
+    inputs u; its wet case is a known μ). ``onboard`` gives only what a towbarless tug of
+    the TaxiBot class can measure on itself: its wheel speeds, the two accelerometers
+    (the tug's, and the one on the clamp that holds the nose wheel), its brake pressures
+    and the torques derived from them, with noise, and, where switched on, a data link
+    from the aircraft. Loads and friction are then estimated (control/loads.py,
+    control/friction.py).
+    """
+
+    model: str = P("oracle", "-", "chosen: 'oracle' (the paper's known loads and μ) or 'onboard' (only what the "
+                   "tug measures); the paper's tables are oracle", check="choice:oracle|onboard")
+    brake_pressure_noise_std: float = P(3.75e4, "Pa", "chosen: a brake-line pressure transducer of 0.25 % of "
+                                        "its 150 bar full scale (industrial thin-film transducers: 0.1-0.5 % FS); "
+                                        "onboard only", check="nonnegative", bounds=(0.0, 1.0e7))
+    data_link: bool = P(False, "-", "chosen: a radio link that sends the aircraft's main-wheel speed and its "
+                        "brake onset to the tug (off: a real tug has no access to the aircraft's brake data)",
+                        check="bool")
+    link_latency: float = P(0.05, "s", "chosen: 50 ms, a wireless telemetry link's end-to-end delay",
+                            check="nonnegative", bounds=(0.0, 1.0))
+    link_speed_noise_std: float = P(0.02, "rad/s", "chosen: the aircraft's own wheel-speed transducer, as the "
+                                    "tug's", check="nonnegative")
+    onset_detect_force: float = P(5.0e3, "N", "chosen: the onboard tug (no data link) declares the pilot's brake "
+                                  "onset when its estimated main-tyre braking force exceeds this: above the "
+                                  "estimate's free-rolling noise (about 1 kN), far below the braking forces "
+                                  "(tens of kN within 0.1 s of the onset) (control/onset.py)",
+                                  check="positive", bounds=(1.0, 1.0e6))
+    onset_detect_hold: int = P(2, "-", "chosen: consecutive control periods above onset_detect_force (2: one "
+                               "noisy period does not trigger it)", check="int_positive", bounds=(1, 100))
+
+
 # --------------------------------------------------------------------- estimator
 @dataclass(frozen=True)
 class EstimatorParams:
@@ -542,6 +578,12 @@ class Params:
         The tug's hydraulic brakes and anti-skid.
     sensors : SensorParams
         Accelerometers and wheel-speed sensors.
+    sensing : SensingParams
+        The sensing model: what the tug's computer receives (docs/sensing.md).
+    friction_estimator : FrictionEstimatorParams
+        The onboard friction estimate of the tug's tyres (control/friction.py).
+    load_estimator : LoadEstimatorParams
+        The onboard estimate of the axle and clamp loads (control/loads.py).
     estimator : EstimatorParams
         The towing-force estimator (UKF).
     control : ControlParams
@@ -560,6 +602,9 @@ class Params:
     runway: RunwayParams = field(default_factory=RunwayParams)
     brakes: BrakeParams = field(default_factory=BrakeParams)
     sensors: SensorParams = field(default_factory=SensorParams)
+    sensing: SensingParams = field(default_factory=SensingParams)
+    friction_estimator: FrictionEstimatorParams = field(default_factory=FrictionEstimatorParams)
+    load_estimator: LoadEstimatorParams = field(default_factory=LoadEstimatorParams)
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
     control: ControlParams = field(default_factory=ControlParams)
     sim: SimParams = field(default_factory=SimParams)

@@ -24,7 +24,7 @@ from aeotts_mj.core.names import JOINTS, WHEELS
 from aeotts_mj.core.resources import write_atomic  # noqa: F401  (re-exported: result.write_atomic)
 
 __all__ = [
-    "WHEEL_SIGNALS", "TRAIN_SIGNALS", "COLUMNS", "SENSING_MODEL", "MEMORY_BUDGET_BYTES",
+    "WHEEL_SIGNALS", "TRAIN_SIGNALS", "COLUMNS", "MEMORY_BUDGET_BYTES",
     "preallocation_bytes", "read_csv", "Result", "make_output_dir", "jsonable",
     "record_estimate", "EXTREMA_THRESHOLD", "PAPER_EXTREMA", "force_extrema", "estimator_metrics",
 ]
@@ -37,18 +37,13 @@ TRAIN_SIGNALS = ("time_s", "ft_N", "ft_est_N", "fgf_N", "puhs_front_N", "puhs_re
                  "tug_accel_meas_mps2", "aircraft_accel_meas_mps2",
                  "tug_z_m", "tug_pitch_rad", "aircraft_z_m", "aircraft_pitch_rad", "nlg_strut_m", "mlg_strut_m",
                  "brake_pressure_front_Pa", "brake_pressure_rear_Pa", "required_force_N",
-                 "ft_est_valid")
+                 "ft_est_valid", "tug_front_load_est_N", "tug_rear_load_est_N", "tug_front_scale_est",
+                 "tug_rear_scale_est", "friction_excited")
 COLUMNS = (TRAIN_SIGNALS + tuple(f"{w}_{s}" for w in WHEELS for s in WHEEL_SIGNALS)
            + tuple(f"qpos_{j}" for j in JOINTS))
 """Every column of a Result. ``qpos_<joint>`` is the MuJoCo joint coordinate (m or rad),
 enough to rebuild every body pose with ``mj_kinematics`` (record.py does)."""
 
-
-SENSING_MODEL = "oracle"
-"""What the tug's estimator and controller are given besides the noisy accelerometers and
-wheel-speed sensors: today the true normal loads F_N and the true surface friction scale
-of every wheel (the paper's inputs u, ``interface.Measurements.oracle``), i.e. an oracle of the loads and
-the surface. Every output of ``aeotts run`` names it (``provenance.sensing_model``)."""
 
 MEMORY_BUDGET_BYTES = 2 * 1024 ** 3
 """Largest memory a run's result arrays may take [bytes] (2 GiB): ``loop.simulation.Simulation.run``
@@ -379,6 +374,13 @@ def record_estimate(c: dict[str, np.ndarray], k: int, est) -> None:
         c["tug_x_est_m"][k] = est.x1
         c["aircraft_x_est_m"][k] = est.x2
         c["ft_est_valid"][k] = 1.0
+        if getattr(est, "N1", None) is not None:      # the onboard estimates of the loads and the surface
+            c["tug_front_load_est_N"][k] = est.N1
+            c["tug_rear_load_est_N"][k] = est.N2
+        if getattr(est, "s1", None) is not None:
+            c["tug_front_scale_est"][k] = est.s1
+            c["tug_rear_scale_est"][k] = est.s2
+            c["friction_excited"][k] = 1.0 if est.s_excited else 0.0
     else:
         c["ft_est_valid"][k] = 0.0
 

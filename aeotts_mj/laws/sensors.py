@@ -19,14 +19,21 @@ import math
 
 import numpy as np
 
-from aeotts_mj.core.params import SensorParams
+from collections import deque
+
+from aeotts_mj.core.params import SensingParams, SensorParams
 
 __all__ = [
-    "SENSOR_STREAM", "accel_delay", "accel_noise_std", "Sensors",
+    "SENSOR_STREAM", "ONBOARD_STREAM", "accel_delay", "accel_noise_std", "Sensors", "OnboardSensors",
 ]
 
 SENSOR_STREAM = 1
 """Sub-stream of the run seed used for sensor noise (``np.random.default_rng([seed, 1])``)."""
+
+ONBOARD_STREAM = 2
+"""Sub-stream of the onboard sensing model's extra sensors (brake transducers, load cell,
+data link): its own stream, so that switching the sensing model leaves the accelerometer
+and wheel-speed noise of a seed as it was."""
 
 
 def accel_delay(timestep: float) -> float:
@@ -101,3 +108,70 @@ class Sensors:
         nw = self.rng.normal(0.0, 1.0, 3) * self.sw
         return (a_tug + na[0], a_aircraft + na[1],
                 (omegas[0] + nw[0], omegas[1] + nw[1], omegas[2] + nw[2]))
+
+
+class OnboardSensors:
+    """The sensors the ``onboard`` sensing model adds (``SensingParams``; docs/sensing.md).
+
+    * **Brake pressure transducers** on the tug's two brake circuits: the circuit's pressure
+      (which lags the command by the hydraulics' own dynamics, ``brakes.HydraulicBrake``)
+      plus white noise σ_p; the brake torque the tug knows is the torque gain times the
+      sensed pressure (the brake's torque/pressure law, ``BrakeParams.tug_torque_gain``), so
+      its noise is gain·σ_p.
+    * **Data link** (optional, off by default): the aircraft's main-wheel spin rate, as it
+      was ``round(link_latency / T)`` control periods ago, plus white noise.
+
+    Parameters
+    ----------
+    sp : SensingParams
+        The sensing model's parameters.
+    torque_gain : float
+        The tug brakes' torque per pressure [N·m/Pa].
+    seed : int
+        The run's seed; the noise uses its sub-stream :data:`ONBOARD_STREAM`.
+    period : float
+        Control period T [s].
+    """
+
+    def __init__(self, sp: SensingParams, torque_gain: float, seed: int, period: float):
+        self.sp = sp
+        self.gain = float(torque_gain)
+        self.rng = np.random.default_rng([seed, ONBOARD_STREAM])
+        self.delay = int(round(sp.link_latency / period)) if sp.data_link else 0
+        self._link: deque[float] = deque()
+
+    def brakes(self, p_front: float, p_rear: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Sensed brake pressures [Pa] and the torques derived from them [N·m].
+
+        Parameters
+        ----------
+        p_front, p_rear : float
+            The circuits' true pressures [Pa].
+
+        Returns
+        -------
+        tuple
+            ``((p_front, p_rear), (T_front, T_rear))`` as sensed.
+        """
+        n = self.rng.normal(0.0, 1.0, 2) * self.sp.brake_pressure_noise_std
+        pf, pr = float(p_front + n[0]), float(p_rear + n[1])
+        return (pf, pr), (self.gain * pf, self.gain * pr)
+
+    def main_wheel(self, omega_true: float) -> float:
+        """The main wheel's spin rate [rad/s] as the data link delivers it, NaN without a link.
+
+        Parameters
+        ----------
+        omega_true : float
+            The main wheel's true spin rate now [rad/s].
+        """
+        if not self.sp.data_link:
+            return math.nan
+        buf = self._link
+        buf.append(float(omega_true))
+        # the link delivers the reading of `delay` periods ago (the first one until then)
+        value = buf[0]
+        if len(buf) > self.delay:
+            buf.popleft()
+        return value + float(self.rng.normal()) * self.sp.link_speed_noise_std
+

@@ -41,7 +41,8 @@ from aeotts_mj.core.result import COLUMNS, Result, record_estimate
 from aeotts_mj.engines.physics import Physics
 from aeotts_mj.laws import tire
 from aeotts_mj.laws.brakes import AntiSkid
-from aeotts_mj.laws.sensors import Sensors
+from aeotts_mj.control.onset import OnsetDetector
+from aeotts_mj.laws.sensors import OnboardSensors, Sensors
 
 __all__ = ["STAGES", "ControlLoop", "record_diagnostics", "run_keeping_partial"]
 
@@ -200,6 +201,18 @@ class ControlLoop:
         tug_torque, main_torque = self.tug_torque, self.main_torque
         who = type(self.controller).__name__
         who_est = type(self.estimator).__name__
+        # the sensing model (docs/sensing.md): onboard adds the brake transducers and the data
+        # link, and takes the loads, the surface and the onset away
+        sensing = params.sensing.model
+        onb = detector = None
+        t_link = math.inf
+        if sensing == "onboard":
+            sg = params.sensing
+            onb = OnboardSensors(sg, bp.tug_torque_gain, self.seed, period)
+            if sg.data_link:
+                t_link = onset + sg.link_latency
+            else:
+                detector = OnsetDetector(sg.onset_detect_force, sg.onset_detect_hold)
         caps = [0.0, 0.0]
         tb = [0.0, 0.0]                  # prescribed tug torque capacities, for the record
         slip_targets = [0.0, 0.0, 0.0]
@@ -244,15 +257,25 @@ class ControlLoop:
                 v_now = ph.speeds()
                 a_true = ((v_now[0] - v_prev[0]) / period, (v_now[1] - v_prev[1]) / period)
                 v_prev = v_now
-                a1m, a2m, om = sensors.measure(a_true[0], a_true[1], ph.wheel_spins())
+                spins = ph.wheel_spins()
+                a1m, a2m, om = sensors.measure(a_true[0], a_true[1], spins)
                 loads = ph.normal_loads()
+                if onb is None:
+                    p_sensed, tb_tug, oracle, t_known = (b0.p, b1.p), (b0.torque, b1.torque), Oracle(loads, scales), onset
+                    loads_in, scales_in = loads, scales
+                else:    # onboard: only what the tug measures (docs/sensing.md)
+                    p_sensed, tb_tug = onb.brakes(b0.p, b1.p)
+                    om = (om[0], om[1], onb.main_wheel(spins[2]))
+                    oracle, loads_in, scales_in = None, None, None
+                    t_known = t_link if t >= t_link else math.inf
+                    if detector is not None:
+                        t_known = detector.t_onset
                 c3 = clock()
                 if tug_torque is None:
                     # estimate
-                    tb_tug = (b0.torque, b1.torque)
                     try:
-                        est = check_estimate(estimator.step(t, (a1m, a2m), om, loads, tb_tug, scales, t >= onset),
-                                             who_est)
+                        est = check_estimate(estimator.step(t, (a1m, a2m), om, loads_in, tb_tug, scales_in,
+                                                            t >= t_known), who_est)
                     except EstimateError as exc:   # not an estimate: a failure of the run
                         failure, cause = str(exc), exc
                         k_last = k - 1
@@ -261,12 +284,14 @@ class ControlLoop:
                         failure, cause = f"estimator {who_est}: step raised {type(exc).__name__}: {exc}", exc
                         k_last = k - 1
                         break
+                    if detector is not None:   # the onset as the estimate shows it now
+                        t_known = detector.step(t, est.F3 if est is not None else None)
                     c4 = clock()
                     # control
-                    ms = Measurements(t=t, t_onset=onset, estimate=est, omega_meas=om,
-                                      brake_pressure_Pa=(b0.p, b1.p), brake_torque_Nm=tb_tug,
+                    ms = Measurements(t=t, t_onset=t_known, estimate=est, omega_meas=om,
+                                      brake_pressure_Pa=p_sensed, brake_torque_Nm=tb_tug,
                                       speed_meas=est.v1 if est is not None else v_now[0],
-                                      oracle=Oracle(loads, scales))
+                                      oracle=oracle, sensing=sensing)
                     try:
                         cmd = check_command(self.controller.step(ms), p_max, who)
                         required = record_diagnostics(cmd.diagnostics, slip_targets, extra, k, n_periods)

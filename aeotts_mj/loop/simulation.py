@@ -22,7 +22,7 @@ from typing import Callable
 
 from aeotts_mj.control import tune
 from aeotts_mj.control.estimator import make_estimator
-from aeotts_mj.control.interface import (DEFAULT_SENSING, Measurements, Oracle,
+from aeotts_mj.control.interface import (Measurements, Oracle,
                                          controller_factory as user_controller_factory, controller_label,
                                          estimator_factory as user_estimator_factory, load_controller,
                                          load_estimator)
@@ -153,7 +153,7 @@ class Simulation:
             controller_factory = tune.make_tuned_controller
         self.estimator = estimator_factory(params, self.period, self.am.statics)
         self.controller = controller_factory(controller, params, self.period)
-        self.sensing = DEFAULT_SENSING
+        self.sensing = params.sensing.model
         self.physics = MujocoPhysics(params, self.am, self.d, self.plant, owner=self)
 
     # ------------------------------------------------------------------ run
