@@ -1,0 +1,135 @@
+"""The sensing models (docs/sensing.md, issue 18 item 1): what the tug's computer receives.
+
+* ``oracle`` gives the controller the true loads, surface and onset; ``onboard`` gives none
+  of them (``Measurements.oracle`` None), the onset only once the tug knows it, and the
+  main wheel's spin only through a data link, delayed by its latency.
+* The onboard sensors' noise has the stated standard deviation and its own random stream
+  (the accelerometer and wheel-speed noise of a seed do not change with the model).
+* The onset detector's rule, and its bad input.
+* The onboard estimator gives the load and friction estimates, the friction on its
+  conservative prior while it is not excited.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from aeotts_mj import Command, Controller
+from aeotts_mj.control.onset import OnsetDetector
+from aeotts_mj.core.params import ParamError, apply_overrides
+from aeotts_mj.core.presets import preset
+from aeotts_mj.laws import tire
+from aeotts_mj.laws.sensors import OnboardSensors
+from aeotts_mj.loop.simulation import Simulation
+
+
+def _onboard(**sensing):
+    return apply_overrides(preset("paper"), {"sensing": {"model": "onboard", **sensing}})
+
+
+class _Spy(Controller):
+    """Records every Measurements and never brakes."""
+    seen: list = []
+
+    def step(self, m):
+        _Spy.seen.append(m)
+        return Command(0.0, 0.0)
+
+
+@pytest.mark.parametrize("link", [False, True])
+def test_onboard_measurements_hide_the_oracle(link):
+    """Onboard: no oracle, the onset unknown (inf) until the tug knows it and never before
+    the true onset; the main wheel's spin NaN without a link, finite with one."""
+    p = _onboard(data_link=link)
+    _Spy.seen = []
+    Simulation(p, "standard", _Spy, 1).run(1.6)
+    ms = _Spy.seen
+    onset = p.sim.brake_onset
+    assert all(m.oracle is None and m.sensing == "onboard" for m in ms)
+    known = [m for m in ms if math.isfinite(m.t_onset)]
+    assert known, "the onset was never known"
+    assert all(m.t_onset >= onset - 1e-12 and m.t >= m.t_onset - 1e-12 for m in known)
+    assert all(not math.isfinite(m.t_onset) for m in ms if m.t < onset)
+    if link:
+        # the link reports the onset after its latency, to the control period
+        assert known[0].t_onset == pytest.approx(onset + p.sensing.link_latency, abs=1e-9)
+        assert all(math.isfinite(m.omega_meas[2]) for m in ms)
+    else:
+        assert all(math.isnan(m.omega_meas[2]) for m in ms)
+
+
+def test_oracle_measurements_carry_the_truth():
+    p = preset("paper")
+    _Spy.seen = []
+    Simulation(p, "standard", _Spy, 1).run(0.3)
+    assert all(m.oracle is not None and m.sensing == "oracle" and m.t_onset == p.sim.brake_onset
+               for m in _Spy.seen)
+
+
+def test_onboard_sensor_noise_and_link_latency():
+    """Pressure noise σ_p within the sampling error of 20 000 draws (3/√(2n) relative on σ:
+    0.015), torque = gain × sensed pressure exactly; the link delivers the reading of
+    round(latency/T) periods ago."""
+    sg = _onboard(data_link=True, link_latency=0.05, link_speed_noise_std=0.0).sensing
+    gain = 4.0e-3
+    s = OnboardSensors(sg, gain, 7, 0.01)
+    p_true = 2.0e6
+    reads = [s.brakes(p_true, 0.0) for _ in range(20000)]
+    noise = np.array([r[0][0] - p_true for r in reads])
+    assert abs(noise.std() / sg.brake_pressure_noise_std - 1.0) < 0.015
+    assert abs(noise.mean()) < 4 * sg.brake_pressure_noise_std / math.sqrt(noise.size)
+    assert all(r[1][0] == gain * r[0][0] for r in reads[:100])
+    s = OnboardSensors(sg, gain, 7, 0.01)
+    out = [s.main_wheel(float(k)) for k in range(20)]
+    assert out[:5] == [0.0] * 5 and out[5:] == [float(k) for k in range(15)]
+
+
+def test_the_sensing_model_leaves_the_seed_s_other_noise_alone():
+    """The onboard sensors draw from their own stream: the accelerometer readings of a run
+    before the brake onset (where both models' plants are the same) are identical."""
+    rs = [Simulation(p, "standard", "none", 3).run(0.4) for p in (preset("paper"), _onboard())]
+    a, b = (r.columns["tug_accel_meas_mps2"] for r in rs)
+    assert np.array_equal(a, b)
+
+
+def test_onset_detector_rule_and_bad_input():
+    d = OnsetDetector(5e3, hold=2)
+    assert d.step(0.1, None) == math.inf and d.step(0.2, 6e3) == math.inf   # one period is not enough
+    assert d.step(0.3, 4e3) == math.inf                                   # the count restarts
+    assert d.step(0.4, 6e3) == math.inf and d.step(0.5, 7e3) == 0.4        # two in a row: the first's time
+    assert d.step(0.6, 0.0) == 0.4                                        # latched
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError):
+            OnsetDetector(bad)
+    with pytest.raises(ValueError):
+        OnsetDetector(5e3, hold=0)
+    with pytest.raises(ParamError):
+        _onboard(onset_detect_force=-1.0)
+
+
+@pytest.mark.slow
+def test_onboard_estimates_loads_and_friction():
+    """The estimate carries the load and friction estimates; the tug's load estimates are
+    within 30 % of the plant's (the quasi-static model's error on class A is 15-21 kN RMS on
+    loads of 40-200 kN, control/loads.py), and the friction scale sits on its conservative
+    prior (the wet film's scale at the estimated speed, 0.72-0.75) while it is not excited."""
+    p = _onboard()
+    r = Simulation(p, "standard", "opt-fuzzy", 1).run(3.0)
+    c = r.columns
+    ok = np.isfinite(c["tug_front_load_est_N"])
+    assert ok[1:].all()
+    for w in ("tug_front", "tug_rear"):
+        rel = np.abs(c[f"{w}_load_est_N"][ok] / c[f"{w}_normal_load_N"][ok] - 1.0)
+        assert np.sqrt(np.mean(rel ** 2)) < 0.3, w
+    prior = np.array([tire.surface_scale(max(v, 0.0), p.tug_tire, p.wet) for v in c["tug_speed_est_mps"]])
+    # before its first excitation the estimate follows the prior: it relaxes towards it with
+    # τ = prior_relax_time (1 s) while the prior rises by about 4 % over the stop as the speed
+    # falls (the film's hydroplaning factor), so it lags it by up to τ·ds0/dt: within 3 %
+    excited = np.flatnonzero(c["friction_excited"] == 1.0)
+    first = excited[0] if excited.size else len(c["time_s"])
+    before = np.arange(len(ok)) < first
+    assert before[ok].sum() > 50
+    assert np.all(np.abs(c["tug_front_scale_est"][ok & before] / prior[ok & before] - 1.0) < 0.03)
