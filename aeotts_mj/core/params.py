@@ -32,9 +32,11 @@ from aeotts_mj.core.errors import UserError
 __all__ = [
     "G", "ESTIMATOR_MIN_RATE", "FUZZY_Q_MAX", "ParamError", "UNIT_BOUNDS", "P", "TugParams",
     "AircraftParams", "GearParams", "PuhsParams", "TireParams", "MAIN_TIRE_CONTACT_LENGTH",
-    "MAIN_TIRE_KAPPA", "MAIN_TIRE_INFLATION", "WetParams", "RunwayParams", "BrakeParams",
+    "MAIN_TIRE_KAPPA", "MAIN_TIRE_INFLATION", "WetParams", "FrictionPatch", "PATCH_FILM_MAX",
+    "PATCH_MU_SCALE_MAX", "friction_patches_from", "check_patches", "RunwayParams", "BrakeParams",
     "SensorParams", "EstimatorParams", "ControlParams", "SimParams", "Params", "Condition",
-    "CONDITIONS", "CONTROLLERS", "PRESETS", "get_condition", "longitudinal_masses", "validate",
+    "CONDITIONS", "PAPER_CONDITIONS", "PATCH_WET_START_X", "PATCH_WET_END_X", "PATCH_WET_FILM",
+    "DRY_TO_WET_X", "CONTROLLERS", "PRESETS", "get_condition", "longitudinal_masses", "validate",
     "apply_overrides", "set_dotted", "read_toml", "parse_set", "merge_overrides", "digest",
     "describe", "as_dict",
 ]
@@ -108,7 +110,8 @@ def P(default: Any, unit: str, source: str, *, symbol: str = "", check: str = "p
         Validation rule: ``positive`` (finite, > 0), ``nonnegative`` (finite, >= 0),
         ``finite``, ``angle`` (degrees, strictly between 0 and 90), ``fraction`` (0..1),
         ``fraction_positive`` (0 < v <= 1), ``int_positive``, ``int_nonnegative``,
-        ``choice:a|b|c`` or ``bool``.
+        ``choice:a|b|c``, ``bool`` or ``patches`` (a tuple of :class:`FrictionPatch`, checked
+        against the runway by :func:`validate`).
     bounds : tuple of (float, float), optional
         Plausible range (lo, hi) of a numeric field in its unit, checked at load
         (inclusive); default :data:`UNIT_BOUNDS` of its unit (a numeric field with neither
@@ -120,7 +123,7 @@ def P(default: Any, unit: str, source: str, *, symbol: str = "", check: str = "p
         A field whose ``metadata`` holds ``unit``, ``source``, ``symbol``, ``check`` and
         ``bounds``.
     """
-    numeric = check not in ("bool",) and not check.startswith("choice:")
+    numeric = check not in ("bool", "patches") and not check.startswith("choice:")
     if numeric and bounds is None:
         if unit not in UNIT_BOUNDS:
             raise TypeError(f"parameter of unit {unit!r} needs bounds=(lo, hi)")
@@ -275,6 +278,127 @@ class WetParams:
                                   bounds=(0.0, 1.0))
 
 
+# ------------------------------------------------------------ friction patches
+PATCH_FILM_MAX = 0.1
+"""Thickest water film a friction patch may carry [m]: 100 mm, far beyond the 3 mm that
+FAA AC 150/5320-12 still calls 'wet' (above it is standing water, for which the wet law of
+``laws/tire.py`` was not calibrated); a film above it is a typing error (mm for m)."""
+PATCH_MU_SCALE_MAX = 2.0
+"""Largest direct friction scale a patch may give [-]: twice the dry runway's grip. Scales
+above 1 (a high-friction surface treatment) are allowed; 2 already doubles the peak μ of
+Table 2's tyre (1.4 → 2.8), beyond any measured tyre on any runway surface."""
+
+
+@dataclass(frozen=True)
+class FrictionPatch:
+    """A stretch of runway whose surface friction differs from the condition's base surface.
+
+    Over ``start_x_m <= x < end_x_m`` (world x of a wheel's contact point, the runway's
+    frame) the surface scale of a wheel is either the wet law's scale of a water film of
+    ``film_m`` (``laws/tire.py`` ``surface_scale`` with the film replacing
+    ``WetParams.film_thickness``, at the wheel's speed) or the direct scale ``mu_scale``:
+    exactly one of the two is given (the other is None). Read from TOML as a table
+    ``{start_x_m = .., end_x_m = .., film_m = ..}`` of ``runway.friction_patches``.
+    """
+
+    start_x_m: float = P(0.0, "m", "user: world x where the patch begins (inclusive)", check="finite",
+                         bounds=(-1.0e4, 2.0e4))
+    end_x_m: float = P(0.0, "m", "user: world x where the patch ends (exclusive); above start_x_m",
+                       check="finite", bounds=(-1.0e4, 2.0e4))
+    film_m: float | None = P(None, "m", "user: water film thickness on the patch (the wet law's film); "
+                             "None when mu_scale is given", check="nonnegative", bounds=(0.0, PATCH_FILM_MAX))
+    mu_scale: float | None = P(None, "-", "user: direct surface friction scale on the patch (1 dry); None "
+                               "when film_m is given", check="nonnegative", bounds=(0.0, PATCH_MU_SCALE_MAX))
+
+
+_PATCH_KEYS = tuple(f.name for f in dataclasses.fields(FrictionPatch))
+
+
+def friction_patches_from(value: Any, where: str = "runway.friction_patches") -> tuple[FrictionPatch, ...]:
+    """``runway.friction_patches`` as given in TOML (a list of tables, or patches) as a
+    tuple of :class:`FrictionPatch`, each field checked; the runway extent and overlaps are
+    :func:`validate`'s.
+
+    Parameters
+    ----------
+    value : list of mapping or of FrictionPatch
+        ``[{start_x_m = .., end_x_m = .., film_m = .. | mu_scale = ..}, ...]``.
+    where : str
+        The field's name, for the message.
+
+    Raises
+    ------
+    ParamError
+        One line naming the patch (by its index) and the problem.
+    """
+    if not isinstance(value, (list, tuple)):
+        raise ParamError(f"{where} must be a list of tables {{start_x_m, end_x_m, film_m | mu_scale}}, "
+                         f"got {value!r}")
+    out = []
+    for i, item in enumerate(value):
+        here = f"{where}[{i}]"
+        if isinstance(item, FrictionPatch):
+            item = dataclasses.asdict(item)
+        if not isinstance(item, Mapping):
+            raise ParamError(f"{here} must be a table {{start_x_m, end_x_m, film_m | mu_scale}}, got {item!r}")
+        unknown = [k for k in item if k not in _PATCH_KEYS]
+        if unknown:
+            raise ParamError(f"{here}: unknown key {unknown[0]!r}; keys are {', '.join(_PATCH_KEYS)}")
+        for key in ("start_x_m", "end_x_m"):
+            if key not in item:
+                raise ParamError(f"{here} needs {key}")
+        given = [k for k in ("film_m", "mu_scale") if item.get(k) is not None]
+        if len(given) != 1:
+            raise ParamError(f"{here} needs exactly one of film_m (a water film [m]) and mu_scale (a friction "
+                             f"scale [-]), got {'both' if given else 'neither'}")
+        kw = {}
+        for f in dataclasses.fields(FrictionPatch):
+            v = item.get(f.name)
+            if v is None:
+                kw[f.name] = None
+                continue
+            _check_value(f"{here}.{f.name}", v, f.metadata["check"], f.metadata["bounds"], f.metadata["unit"])
+            kw[f.name] = float(v)
+        out.append(FrictionPatch(**kw))
+    return tuple(out)
+
+
+def check_patches(patches: "tuple[FrictionPatch, ...]", x_lo: float, x_hi: float, runway: str,
+                  where: str = "runway.friction_patches") -> None:
+    """Check that every patch lies on the runway ``[x_lo, x_hi]`` [m], ends after it starts,
+    and that no two overlap.
+
+    Parameters
+    ----------
+    patches : tuple of FrictionPatch
+        The patches (fields already checked by :func:`friction_patches_from`).
+    x_lo, x_hi : float
+        World x extent of the runway [m] (its heightfield's first and last sample).
+    runway : str
+        How the runway is named in the message (``the runway``, a file).
+    where : str
+        The patches' name, for the message.
+
+    Raises
+    ------
+    ParamError
+        One line naming the patch (or the two overlapping patches) and the problem.
+    """
+    for i, pt in enumerate(patches):
+        here = f"{where}[{i}]"
+        if not pt.end_x_m > pt.start_x_m:
+            raise ParamError(f"{here}: end_x_m ({pt.end_x_m:g} m) must be above start_x_m ({pt.start_x_m:g} m)")
+        if pt.start_x_m < x_lo or pt.end_x_m > x_hi:
+            raise ParamError(f"{here} [{pt.start_x_m:g}, {pt.end_x_m:g}] m lies outside {runway}, which "
+                             f"covers x = [{x_lo:g}, {x_hi:g}] m")
+    order = sorted(range(len(patches)), key=lambda j: patches[j].start_x_m)
+    for a, b in zip(order, order[1:]):
+        if patches[b].start_x_m < patches[a].end_x_m:
+            pa, pb = patches[a], patches[b]
+            raise ParamError(f"{where}[{a}] [{pa.start_x_m:g}, {pa.end_x_m:g}] m and {where}[{b}] "
+                             f"[{pb.start_x_m:g}, {pb.end_x_m:g}] m overlap")
+
+
 # ----------------------------------------------------------------------- runway
 @dataclass(frozen=True)
 class RunwayParams:
@@ -296,6 +420,15 @@ class RunwayParams:
                          "wheels on the level runway z = 0 (the nominal surface of the home keyframe); a "
                          "diagnostic that attributes a rough-runway result to one vehicle's ride",
                          check="choice:both|tug|aircraft")
+    friction_patches: tuple = P((), "-", "chosen: none (the condition's surface everywhere); stretches of "
+                                "runway with their own water film or friction scale (FrictionPatch), "
+                                "inside the runway [start_x, start_x + length] and not overlapping",
+                                check="patches")
+
+    def x_extent(self) -> tuple[float, float]:
+        """World x of the runway's first and last heightfield sample [m]:
+        ``(start_x, start_x + length)``."""
+        return self.start_x, self.start_x + self.length
 
 
 # ------------------------------------------------------------------------ brakes
@@ -508,30 +641,78 @@ class Params:
 
 
 # ------------------------------------------------------------------- conditions
+PATCH_WET_START_X = 3.0
+"""World x where the wet patch of the ``patch-wet`` condition begins [m]: where the aircraft's
+main wheel is when the stop's high-deceleration phase begins. Measured (preset ``paper``,
+standard, seed 1, MuJoCo): the deceleration of the aircraft rises to its peak at the very
+end of the stop (the Stribeck curve's friction grows as the speed falls), 10.4 m/s² at
+aircraft x = 22.19 m for opt-fuzzy and 7.8 m/s² at 23.47 m for none (``aircraft_x_m``,
+the displacement from the start); it is above 60 % of that peak from aircraft x = 21.0 m
+(opt-fuzzy) and 21.6 m (none) to the stop. The main wheel starts at world x = -18.0 m,
+so it is at x = 3.0 m when that phase begins and enters the patch then."""
+PATCH_WET_END_X = 27.0
+"""World x where the ``patch-wet`` condition's wet patch ends [m]: beyond the tug's front
+wheel at the stop (it starts at x = 0.5 m; 0.5 + 23.7 m for the longer none stop = 24.2 m),
+with 2.8 m for the longer stop on the wet patch itself. The tug's wheels (0.5 m and -3.5 m
+at the start) enter it before and just after the brake onset and are on it through the
+high-deceleration phase; the main wheel, 18.5 m behind the front wheel, enters it 2.4 s
+later, at the start of that phase: the aircraft's wheel meets the water later than the tug.
+No short patch can be entered by both the tug's front wheel and the main wheel while
+braking: over the ~17 m stop they cover the disjoint stretches x = 6..23 m and -13..4 m."""
+PATCH_WET_FILM = 3.0e-3
+"""Water film on the ``patch-wet`` condition's patch [m]: 3 mm, the thickest film FAA AC
+150/5320-12 still calls 'wet' (a local puddle stands deeper than the uniform 1 mm of the
+``wet`` condition, ``WetParams.film_thickness``); the wet law's scale at 40 km/h is 0.60 on
+the tug's tyres and 0.61 on the main tyre, against 0.72 and 0.73 at 1 mm."""
+DRY_TO_WET_X = 14.5
+"""World x from which the ``dry-to-wet`` condition's runway is wet, to its end [m]: where the
+tug's front wheel is at mid-stop (preset ``paper``, standard, opt-fuzzy, seed 1: braking
+from aircraft x = 5.6 m to 22.2 m, mid-stop at 13.9 m; the front wheel is 0.5 m ahead of
+the tug's CG). The rear wheel, 4 m behind, crosses it at tug x = 18.0 m, three quarters into
+the stop; the main wheel, 18.5 m behind the front wheel, stays on the dry runway (the
+complement of ``patch-wet``, where the main wheel is the one that meets the water late).
+The film is ``WetParams.film_thickness``, the ``wet`` condition's."""
+
+
 @dataclass(frozen=True)
 class Condition:
-    """A braking condition of the paper's §4.
+    """A braking condition: the paper's three of §4, and two whose friction changes along the runway.
 
     Parameters
     ----------
     name : str
-        ``standard``, ``wet`` or ``class-c``.
+        ``standard``, ``wet``, ``class-c``, ``patch-wet`` or ``dry-to-wet``.
     wet : bool
-        Whether the runway carries the water film of :class:`WetParams`.
+        Whether the runway carries the water film of :class:`WetParams` (the base surface).
     runway_class : str
         Roughness class of the runway (ISO 8608 letter, ``A`` or ``C``).
+    patches : tuple of FrictionPatch
+        Stretches of runway with their own friction (added to ``runway.friction_patches``;
+        ``laws/surface.py``).
+    wet_from_x : float or None
+        World x [m] from which the runway is wet (the :class:`WetParams` film) to its end;
+        None for none.
     """
 
     name: str
     wet: bool
     runway_class: str
+    patches: tuple = ()
+    wet_from_x: float | None = None
 
 
 CONDITIONS: dict[str, Condition] = {
     "standard": Condition("standard", wet=False, runway_class="A"),
     "wet": Condition("wet", wet=True, runway_class="A"),
     "class-c": Condition("class-c", wet=False, runway_class="C"),
+    "patch-wet": Condition("patch-wet", wet=False, runway_class="A",
+                           patches=(FrictionPatch(PATCH_WET_START_X, PATCH_WET_END_X, film_m=PATCH_WET_FILM),)),
+    "dry-to-wet": Condition("dry-to-wet", wet=False, runway_class="A", wet_from_x=DRY_TO_WET_X),
 }
+"""Every condition, for :func:`get_condition` and the command line's ``--condition``."""
+PAPER_CONDITIONS = ("standard", "wet", "class-c")
+"""The paper's three conditions (§4): the study's tables, Figures 9-10, the seed spread and
+every study variant iterate over these, and only these."""
 CONTROLLERS = ("none", "avg-pi", "avg-fuzzy", "opt-fuzzy")
 PRESETS = ("paper", "paper-model", "b737-800")
 
@@ -569,6 +750,11 @@ def longitudinal_masses(p: "Params") -> tuple[float, float]:
 # ------------------------------------------------------------------ validation
 def _check_value(where: str, value: Any, rule: str, bounds: tuple[float, float] | None = None,
                  unit: str = "") -> None:
+    if rule == "patches":
+        patches = friction_patches_from(value, where)
+        if patches != value:
+            raise ParamError(f"{where} must be a tuple of FrictionPatch (apply_overrides converts TOML tables)")
+        return
     if rule == "bool":
         if not isinstance(value, bool):
             raise ParamError(f"{where} must be true or false, got {value!r}")
@@ -669,6 +855,8 @@ def validate(params: Params) -> Params:
                          f"1/(sim.timestep·sim.control_substeps) = {control_rate:g} Hz by an integer")
     if s.stop_speed >= s.initial_speed:
         raise ParamError("sim.stop_speed must be below sim.initial_speed")
+    check_patches(params.runway.friction_patches, *params.runway.x_extent(),
+                  "the runway (runway.start_x to runway.start_x + runway.length)")
     if params.runway.n_min >= params.runway.n_max:
         raise ParamError("runway.n_min must be below runway.n_max")
     if params.runway.resolution > 0.5 / params.runway.n_max:
@@ -728,7 +916,10 @@ def apply_overrides(params: Params, overrides: Mapping[str, Any], origin: str = 
             if key not in names:
                 raise ParamError(f"{origin}: unknown parameter {gname}.{key}")
             default = getattr(obj, key)
-            if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            if names[key].metadata["check"] == "patches":
+                value = friction_patches_from(value, f"{origin}: {gname}.{key}" if origin != f"{gname}.{key}"
+                                              else origin)
+            elif isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
                 value = float(value)
             kw[key] = value
         changes[gname] = dataclasses.replace(obj, **kw)
@@ -849,18 +1040,37 @@ def describe(params: Params) -> list[dict[str, Any]]:
     for group in dataclasses.fields(params):
         obj = getattr(params, group.name)
         for f in dataclasses.fields(obj):
-            rows.append({"name": f"{group.name}.{f.name}", "value": getattr(obj, f.name),
+            value = getattr(obj, f.name)
+            if f.metadata["check"] == "patches":
+                value = [_patch_table(pt) for pt in value]
+            rows.append({"name": f"{group.name}.{f.name}", "value": value,
                          "unit": f.metadata["unit"], "symbol": f.metadata["symbol"],
                          "source": f.metadata["source"]})
     return rows
 
 
+def _patch_table(patch: FrictionPatch) -> dict[str, float]:
+    """A patch as its TOML table (the one of film_m and mu_scale it has)."""
+    return {k: v for k, v in dataclasses.asdict(patch).items() if v is not None}
+
+
 def as_dict(params: Params) -> dict[str, dict[str, Any]]:
     """``{group: {field: value}}``, the shape of a TOML override file.
+
+    ``runway.friction_patches`` is a list of tables (each with the one of ``film_m`` and
+    ``mu_scale`` it has), and is left out when there is none (its default): a set without
+    patches has the same dictionary, hence the same :func:`digest` and sweep fingerprint,
+    as before the field existed.
 
     Parameters
     ----------
     params : Params
         The parameter set.
     """
-    return dataclasses.asdict(params)
+    out = dataclasses.asdict(params)
+    patches = params.runway.friction_patches
+    if patches:
+        out["runway"]["friction_patches"] = [_patch_table(pt) for pt in patches]
+    else:
+        del out["runway"]["friction_patches"]
+    return out

@@ -30,7 +30,10 @@ __all__ = [
 ]
 
 WHEEL_SIGNALS = ("slip", "slip_target", "normal_load_N", "braking_force_N", "brake_torque_Nm",
-                 "omega_radps", "omega_meas_radps", "bristle_m")
+                 "omega_radps", "omega_meas_radps", "bristle_m", "surface_scale")
+"""Per-wheel signals (column ``<wheel>_<signal>``). ``surface_scale`` [-] is the surface
+friction scale held over the control period that ends at the row (row 0: the first
+period's), at the wheel's x (``laws/surface.py``: 1 dry, the wet film's, a patch's)."""
 TRAIN_SIGNALS = ("time_s", "ft_N", "ft_est_N", "fgf_N", "puhs_front_N", "puhs_rear_N", "puhs_base_N",
                  "tug_speed_mps", "aircraft_speed_mps", "tug_speed_est_mps", "aircraft_speed_est_mps",
                  "tug_x_m", "aircraft_x_m", "tug_x_est_m", "aircraft_x_est_m",

@@ -481,6 +481,15 @@ class AnalyticModel:
         h0 = self.road_h[i]
         return h0 + (u - i) * (self.road_h[i + 1] - h0), self.road_s[i]
 
+    def wheel_x(self, y) -> tuple[float, float, float]:
+        """World x of the three wheel centres [m] at state ``y`` (tug front, tug rear, main):
+        the tug's wheels turned with its pitch about its CG, the main wheel ``l5`` behind the
+        fuselage's CG; the frame of :meth:`road_at` (the runway's)."""
+        x1, th1, x2 = float(y[I["x1"]]), float(y[I["th1"]]), float(y[I["x2"]])
+        cs, sn = math.cos(th1), math.sin(th1)
+        (fx, fz), (rx, rz) = self.tug_wheels
+        return x1 + cs * fx + sn * fz, x1 + cs * rx + sn * rz, x2 + self.x_fus0 - self.l5
+
     # ----------------------------------------------------------------- rhs
     def rhs(self, t: float, y) -> np.ndarray:
         """dy/dt (for ``solve_ivp``)."""
@@ -960,6 +969,10 @@ class AnalyticPhysics:
     def normal_loads(self) -> tuple[float, float, float]:
         """The tyre loads the friction model uses [N] (paper-literal: Eqs. 6-8)."""
         return tuple(self.out["F_N"])
+
+    def wheel_x(self) -> tuple[float, float, float]:
+        """World x of the three wheel centres [m] at the period's end (:meth:`AnalyticModel.wheel_x`)."""
+        return self.am.wheel_x(self.y)
 
     def antiskid_load(self) -> float:
         """The main tyre's spring load [N]."""

@@ -50,6 +50,7 @@ class MujocoPhysics:
         h = am.handles
         self._i_tx, self._i_ax = h.dof["tug_x"], h.dof["aircraft_x"]
         self._ten = [mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_TENDON, n) for n in model_mod.TENDONS]
+        self._wheel_bodies = tuple(cfg["body"] for cfg in plant.wheel_cfg)
         # the recorder's column names, formatted once
         self._qpos_keys = [(f"qpos_{j}", h.qpos[j]) for j in model_mod.JOINTS]
         self._wheel_keys = [(cfg["R"],) + tuple(f"{name}_{s}" for s in (
@@ -102,6 +103,12 @@ class MujocoPhysics:
     def normal_loads(self) -> tuple[float, float, float]:
         """Tyre normal loads [N] at the current state."""
         return tuple(w.F_n for w in self.plant.wheels)
+
+    def wheel_x(self) -> tuple[float, float, float]:
+        """World x of the three wheel bodies' centres [m] (``d.xpos``, after the last ``mj_forward``)."""
+        xpos = self.d.xpos
+        b = self._wheel_bodies
+        return float(xpos[b[0], 0]), float(xpos[b[1], 0]), float(xpos[b[2], 0])
 
     def antiskid_load(self) -> float:
         """The main tyre's normal load [N]."""

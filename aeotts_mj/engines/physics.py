@@ -8,7 +8,7 @@ named readouts): the loop never sees a MuJoCo ``MjData`` or an ODE state vector.
 
 Per control period the loop calls :meth:`Physics.set_inputs`, then
 :meth:`Physics.advance`, then reads :attr:`Physics.time`, :meth:`Physics.speeds`,
-:meth:`Physics.wheel_spins`, :meth:`Physics.normal_loads` and records the row with
+:meth:`Physics.wheel_spins`, :meth:`Physics.normal_loads`, :meth:`Physics.wheel_x` and records the row with
 :meth:`Physics.record`. Wheels are in :data:`aeotts_mj.core.names.WHEELS` order (tug front,
 tug rear, main).
 
@@ -78,6 +78,11 @@ class Physics(Protocol):
 
     def normal_loads(self) -> tuple[float, float, float]:
         """The three tyres' normal loads [N] (the controllers' oracle and the estimator's input)."""
+
+    def wheel_x(self) -> tuple[float, float, float]:
+        """World x of the three wheel centres [m], the runway's frame (the heightfield's x):
+        where each tyre's contact point lies along the runway (the centre projected down),
+        for the friction patches (:mod:`aeotts_mj.laws.surface`)."""
 
     def antiskid_load(self) -> float:
         """The main tyre's normal load [N] on which the anti-skid sets its target slip."""

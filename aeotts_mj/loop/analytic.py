@@ -18,7 +18,7 @@ from aeotts_mj.core.params import CONTROLLERS, ParamError, Params, get_condition
 from aeotts_mj.core.result import Result
 from aeotts_mj.engines.analytic import (DEFAULT_METHOD, DEFAULT_RTOL, AnalyticModel, AnalyticPhysics,
                                         _as_torque_fn, default_estimator_factory, null_estimator_factory)
-from aeotts_mj.laws import terrain
+from aeotts_mj.laws import surface, terrain
 from aeotts_mj.laws.brakes import AntiSkid, HydraulicBrake
 from aeotts_mj.laws.sensors import Sensors
 from aeotts_mj.loop.period import ControlLoop
@@ -111,6 +111,7 @@ def simulate(params: Params, condition: str = "standard", controller: str = "non
         raise ParamError(f"unknown controller {controller!r}; choose one of {', '.join(CONTROLLERS)}")
     if profile is None:
         profile = terrain.load_runway(cond.runway_class, seed, params.runway)
+    patches = surface.run_patches(params, cond, (profile.x0, profile.x_end))
     am = AnalyticModel(params, profile, paper_literal=paper_literal)
     sp = params.sim
     period = sp.timestep * sp.control_substeps
@@ -133,5 +134,6 @@ def simulate(params: Params, condition: str = "standard", controller: str = "non
     physics = AnalyticPhysics(am, method=method, rtol=rtol, atol=atol, reuse_jacobian=reuse_jacobian,
                               force_sample_lag=force_sample_lag)
     loop = ControlLoop(physics, params, cond, controller if torque_fn is None else "prescribed", seed, sensors,
-                       estimator, ctrl, brakes, antiskid, tug_torque=torque_fn, main_torque=main_fn, stop=stop)
+                       estimator, ctrl, brakes, antiskid, tug_torque=torque_fn, main_torque=main_fn, stop=stop,
+                       patches=patches)
     return loop.run(duration)

@@ -4,7 +4,8 @@
 
     ControlLoop.run():
       for each control period (physics.period, 10 ms):
-        inputs  : surface scales, anti-skid target slip -> physics.set_inputs (held)
+        inputs  : surface scales (laws.surface at each wheel's x), anti-skid target slip
+                  -> physics.set_inputs (held)
         physics : physics.advance()                -> "" or why the engine failed
         sense   : sensors.measure()                -> accelerations (Δv/T), wheel speeds (noisy)
         estimate: estimator.step()                 -> Ft, speeds, distances
@@ -39,7 +40,7 @@ from aeotts_mj.core.names import WHEELS
 from aeotts_mj.core.params import Condition, Params
 from aeotts_mj.core.result import COLUMNS, Result, record_estimate
 from aeotts_mj.engines.physics import Physics
-from aeotts_mj.laws import tire
+from aeotts_mj.laws import surface
 from aeotts_mj.laws.brakes import AntiSkid
 from aeotts_mj.laws.sensors import Sensors
 
@@ -81,7 +82,10 @@ def record_diagnostics(diag, slip_targets: list[float], extra: dict[str, np.ndar
 
 
 _LOOP_KEYS = tuple((f"{w}_slip_target", f"{w}_omega_meas_radps") for w in WHEELS)
-"""The per-wheel columns the loop writes (target slip, measured spin); the engine writes the rest."""
+"""The per-wheel columns the loop writes (target slip, measured spin); the engine writes the
+rest but :data:`_SCALE_KEYS`."""
+_SCALE_KEYS = tuple(f"{w}_surface_scale" for w in WHEELS)
+"""The per-wheel surface friction scale columns the loop writes (the scales it holds)."""
 
 
 @dataclass
@@ -94,7 +98,7 @@ class ControlLoop:
         The engine, at its start state.
     params : Params
     condition : params.Condition
-        The case's condition (its name is recorded, ``wet`` sets the surface scales).
+        The case's condition (its name is recorded; ``wet`` and its patches set the surface scales).
     controller_name : str
         The controller's label in the result.
     seed : int
@@ -123,6 +127,10 @@ class ControlLoop:
         The estimate recorded in row 0 (default None: none).
     first_accel_meas : (float, float)
         The measured accelerations recorded in row 0 [m/s²] (default NaN: not measured yet).
+    patches : tuple of FrictionPatch, optional
+        The run's friction patches (:func:`aeotts_mj.laws.surface.run_patches` against the
+        runway the engine was built on); default: ``run_patches`` of ``params`` and
+        ``condition`` against ``params.runway``'s extent.
     """
 
     physics: Physics
@@ -140,6 +148,11 @@ class ControlLoop:
     stop: bool = True
     first_estimate: Any = None
     first_accel_meas: tuple[float, float] = (math.nan, math.nan)
+    patches: tuple | None = None
+
+    def __post_init__(self) -> None:
+        if self.patches is None:
+            self.patches = surface.run_patches(self.params, self.condition)
 
     def run(self, duration: float, progress: Callable[[float], None] | None = None) -> Result:
         """Run until the aircraft stops or ``duration`` [s] of simulated time (validated by the caller).
@@ -170,6 +183,7 @@ class ControlLoop:
         onset = sp.brake_onset
         stop_v = sp.stop_speed
         wet = self.condition.wet
+        patches = self.patches
         sensors, estimator, antiskid = self.sensors, self.estimator, self.antiskid
         b0, b1 = self.brakes
         tug_torque, main_torque = self.tug_torque, self.main_torque
@@ -191,6 +205,9 @@ class ControlLoop:
         wall0 = clock()
         with ph.stepping():
             ph.record(cols, 0)
+            v0 = max(ph.speeds()[1], 0.0)
+            for key, s_ in zip(_SCALE_KEYS, surface.wheel_scales(params, wet, v0, ph.wheel_x(), patches)):
+                cols[key][0] = s_
             self._record(cols, 0, self.first_estimate, self.first_accel_meas, ph.wheel_spins(), slip_targets,
                          required, tb)
             v_prev = ph.speeds()
@@ -198,7 +215,7 @@ class ControlLoop:
                 c0 = clock()
                 t = ph.time
                 v_ac = ph.speeds()[1]
-                scales = tire.wheel_scales(params, wet, max(v_ac, 0.0))
+                scales = surface.wheel_scales(params, wet, max(v_ac, 0.0), ph.wheel_x(), patches)
                 lam_ref = antiskid.target_slip(t - onset, max(v_ac, 0.0), ph.antiskid_load(), scales[2])
                 slip_targets[2] = lam_ref
                 braking = t >= onset - 1e-12
@@ -265,6 +282,8 @@ class ControlLoop:
                 c6 = clock()
                 ph.record(cols, k)
                 self._record(cols, k, est, (a1m, a2m), om, slip_targets, required, tb)
+                for key, s_ in zip(_SCALE_KEYS, scales):
+                    cols[key][k] = s_
                 c7 = clock()
                 for i_, dt_ in enumerate((c1 - c0, c2 - c1, c3 - c2, c4 - c3, c5 - c4, c6 - c5, c7 - c6)):
                     stage[i_] += dt_

@@ -32,7 +32,7 @@ from aeotts_mj.core.result import Result
 from aeotts_mj.engines import model as model_mod
 from aeotts_mj.engines.mujoco_physics import MujocoPhysics
 from aeotts_mj.engines.plant import Plant
-from aeotts_mj.laws import terrain, tire
+from aeotts_mj.laws import surface, terrain, tire
 from aeotts_mj.laws.brakes import AntiSkid, HydraulicBrake
 from aeotts_mj.laws.sensors import Sensors
 from aeotts_mj.loop.period import STAGES, ControlLoop, record_diagnostics
@@ -127,6 +127,7 @@ class Simulation:
         self.seed = seed
         if profile is None:
             profile = terrain.load_runway(self.cond.runway_class, seed, params.runway)
+        self.patches = surface.run_patches(params, self.cond, (profile.x0, profile.x_end))
         self.am = model_mod.build(params, profile)
         self.m = self.am.mj
         self.d = self.am.home()
@@ -184,5 +185,6 @@ class Simulation:
             raise ParamError(f"duration must be a number of seconds in (0, 3600], got {duration!r}")
         loop = ControlLoop(self.physics, self.params, self.cond, self.controller_name, self.seed, self.sensors,
                            self.estimator, self.controller, self.brakes, self.antiskid,
-                           first_estimate=getattr(self.estimator, "last", None), first_accel_meas=(0.0, 0.0))
+                           first_estimate=getattr(self.estimator, "last", None), first_accel_meas=(0.0, 0.0),
+                           patches=self.patches)
         return loop.run(duration, progress)
