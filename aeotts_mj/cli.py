@@ -617,7 +617,10 @@ def _case_args(sp) -> None:
     """--condition, --controller, --seed, --runway, --speed-kmh, --set: one braking case
     (run, crosscheck)."""
     sp.add_argument("--condition", default="standard", choices=list(CONDITIONS),
-                    help="standard (dry, class A), wet (wet, class A), class-c (dry, class C) (default: standard)")
+                    help="standard (dry, class A), wet (wet, class A), class-c (dry, class C): the paper's three; "
+                    "patch-wet (dry class A with a 3 mm wet patch at x = 3..27 m, where the stop decelerates "
+                    "hardest), dry-to-wet (dry class A, wet from x = 14.5 m on); runway.friction_patches adds "
+                    "patches to any (default: standard)")
     sp.add_argument("--controller", default="opt-fuzzy", type=_controller_arg, metavar="NAME|FILE.py:CLASS",
                     help="none (tug does not brake), avg-pi, avg-fuzzy, opt-fuzzy, or a user's controller "
                     "path/to/file.py:ClassName or package.module:ClassName written against aeotts_mj.control.interface "

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from aeotts_mj.apps import figures
-from aeotts_mj.core.params import CONDITIONS
+from aeotts_mj.core.params import PAPER_CONDITIONS
 from aeotts_mj.core.presets import preset
 from aeotts_mj.apps.study import CaseResult
 
@@ -49,7 +49,7 @@ def _case(condition: str, method: str, k: int) -> CaseResult:
 @pytest.fixture(scope="module")
 def results():
     return {(c, m): _case(c, m, i * len(METHODS) + j)
-            for i, c in enumerate(CONDITIONS) for j, m in enumerate(METHODS)}
+            for i, c in enumerate(PAPER_CONDITIONS) for j, m in enumerate(METHODS)}
 
 
 @pytest.fixture
@@ -130,8 +130,8 @@ def test_per_condition_figures(results, spy, tmp_path, which):
     (fig,) = spy
     img = _read_png(path, fig["size_in"])
     _no_leftovers(tmp_path)
-    assert len(fig["axes"]) == len(CONDITIONS)          # one panel per condition, in order
-    for cond, lines in zip(CONDITIONS, fig["axes"]):
+    assert len(fig["axes"]) == len(PAPER_CONDITIONS)          # one panel per condition, in order
+    for cond, lines in zip(PAPER_CONDITIONS, fig["axes"]):
         assert len(lines) == len(METHODS)
         for m, (x, y, colour) in zip(METHODS, lines):
             c = results[(cond, m)].columns

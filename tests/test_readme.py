@@ -67,7 +67,7 @@ def test_readme_headline_table_is_the_studys(study_run):
     from aeotts_mj.apps import study
     t3, t4 = study_run.summary["tables"]["table3"], study_run.summary["tables"]["table4"]
     rows = _headline_rows()
-    assert set(rows) == set(t3) == set(study.CONDITIONS)
+    assert set(rows) == set(t3) == set(study.PAPER_CONDITIONS)
     for cond, (ours, paper, dist, paper_dist) in rows.items():
         for k, x, px in zip(study.METHODS, ours, paper):
             measured = t3[cond][k]["peak_1e4N"] * 10.0

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from aeotts_mj.apps import figures, study
-from aeotts_mj.core.params import CONDITIONS, ParamError
+from aeotts_mj.core.params import PAPER_CONDITIONS, ParamError
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "pid_controller.py"
 EXAMPLE_SPEC = f"{EXAMPLE}:TowingForcePID"
@@ -76,7 +76,7 @@ def test_user_tasks_cover_the_tables_and_the_seed_spread(paper):
     # 3 conditions at seed 1 with their CSV (the tables), 3 x 4 other seeds metrics-only
     assert len(tasks) == 3 + 3 * 4
     assert all(t[1].name == study.HEADLINE and t[3] == "towing-force-pid" and t[7] == u.spec for t in tasks)
-    for cond in CONDITIONS:
+    for cond in PAPER_CONDITIONS:
         seeds = sorted(t[4] for t in tasks if t[2] == cond)
         assert seeds == [1, 2, 3, 4, 5]
         assert [t[5] for t in tasks if t[2] == cond and t[4] == 1] == ["/tmp/partial"]
@@ -133,7 +133,7 @@ PEAKS = {"avg-pi": 30e3, "avg-fuzzy": 20e3, "opt-fuzzy": 10e3, "mine": 5e3, "non
 def _synthetic():
     results, spread = {}, {}
     for v in study.VARIANTS:
-        for cond in CONDITIONS:
+        for cond in PAPER_CONDITIONS:
             for k in PEAKS:
                 if k == "mine" and v.name != study.HEADLINE:
                     continue
@@ -199,7 +199,7 @@ def test_report_has_user_rows_ranking_and_failures():
 def test_figures_9_and_10_get_the_user_curve(monkeypatch, tmp_path):
     t = np.linspace(0.0, 3.0, 31)
     res = {}
-    for cond in CONDITIONS:
+    for cond in PAPER_CONDITIONS:
         for i, k in enumerate(("avg-pi", "avg-fuzzy", "opt-fuzzy", "mine")):
             cols = {"time_s": t, "ft_N": (i + 1) * 1e4 * np.ones_like(t), "aircraft_x_m": (i + 1) * t}
             res[(cond, k)] = study.CaseResult(study.HEADLINE, cond, k, {"onset_s": 1.0}, cols, [])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from aeotts_mj.core.params import CONDITIONS
+from aeotts_mj.core.params import PAPER_CONDITIONS
 
 __all__ = [
     "METHOD_STYLE", "USER_COLORS", "USER_STYLE", "DPI", "fig8", "fig9", "fig10",
@@ -95,12 +95,12 @@ def fig8(results, path: Path, condition: str = "standard", method: str = "opt-fu
 
 
 def _per_condition(results, path: Path, column: str, ylabel: str, title: str, relative: bool, scale: float):
-    missing = [(c, k) for c in CONDITIONS for k in ("avg-pi", "avg-fuzzy", "opt-fuzzy") if (c, k) not in results]
+    missing = [(c, k) for c in PAPER_CONDITIONS for k in ("avg-pi", "avg-fuzzy", "opt-fuzzy") if (c, k) not in results]
     if missing:
         raise KeyError(f"figure {path.name}: no result for {missing}")
     users = sorted({k for _, k in results if k not in METHOD_STYLE})
     fig, ax = _pyplot().subplots(1, 3, figsize=(14, 4.2), sharey=not relative)
-    for a, cond, letter in zip(ax, CONDITIONS, "abc"):
+    for a, cond, letter in zip(ax, PAPER_CONDITIONS, "abc"):
         for k in ("avg-pi", "avg-fuzzy", "opt-fuzzy") + tuple(users):
             r = results.get((cond, k))
             if r is None or column not in r.columns or not len(r.columns[column]):

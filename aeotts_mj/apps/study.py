@@ -53,7 +53,7 @@ from aeotts_mj.apps.batch import CLAIM_PID_FILE, ClaimError, claim_folder, worke
 from aeotts_mj.apps.comparison import compare, compare_markdown
 from aeotts_mj.apps.record import write_recording
 from aeotts_mj.control.interface import controller_factory, controller_file_label, load_controller
-from aeotts_mj.core.params import CONDITIONS, CONTROLLERS, G, ParamError, Params, apply_overrides
+from aeotts_mj.core.params import CONTROLLERS, PAPER_CONDITIONS, G, ParamError, Params, apply_overrides
 from aeotts_mj.core.presets import PAPER_LOAD_SPLIT, TABLE1_LOAD_SPLIT, b737_800
 from aeotts_mj.core.result import jsonable
 from aeotts_mj.loop.period import run_keeping_partial
@@ -75,7 +75,7 @@ __all__ = [
 
 METHODS = ("avg-pi", "avg-fuzzy", "opt-fuzzy")
 """The paper's three follow-up braking methods, in the paper's column order."""
-CASES = tuple((c, k) for c in CONDITIONS for k in ("none",) + METHODS)
+CASES = tuple((c, k) for c in PAPER_CONDITIONS for k in ("none",) + METHODS)
 """(condition, controller) of one variant."""
 
 # Paper, Table 3 (NLG towing force, 1e4 N) and Table 4 (braking distance, m).
@@ -431,8 +431,8 @@ def user_tasks(params: Params, users: Sequence[UserController], seed: int, folde
         Whether the tables' cases write Rerun recordings.
     """
     head = {v.name: v for v in VARIANTS}[HEADLINE]
-    out = [(params, head, c, u.label, seed, folder, record, u.spec) for u in users for c in CONDITIONS]
-    out += [(params, head, c, u.label, sd, None, False, u.spec) for u in users for c in CONDITIONS
+    out = [(params, head, c, u.label, seed, folder, record, u.spec) for u in users for c in PAPER_CONDITIONS]
+    out += [(params, head, c, u.label, sd, None, False, u.spec) for u in users for c in PAPER_CONDITIONS
             for sd in SPREAD_SEEDS if sd != seed]
     return out
 
@@ -613,7 +613,7 @@ def _reproduce_into(params: Params, partial: Path, jobs: int, seed: int, record:
     tasks = [(params, v, c, k, seed, str(partial), record, None) for v in VARIANTS for c, k in CASES]
     tasks += user_tasks(params, users, seed, str(partial), record)
     by_name = {v.name: v for v in VARIANTS}
-    tasks += [(params, by_name[vn], c, k, sd, None, False, None) for vn in SPREAD_VARIANTS for c in CONDITIONS
+    tasks += [(params, by_name[vn], c, k, sd, None, False, None) for vn in SPREAD_VARIANTS for c in PAPER_CONDITIONS
               for k in METHODS for sd in SPREAD_SEEDS if sd != seed]
     grid = requirement_variants(params)
     req = {v.name: (vn, rate, s) for v, vn, rate, s in grid}
@@ -623,7 +623,7 @@ def _reproduce_into(params: Params, partial: Path, jobs: int, seed: int, record:
     tasks += [(params, v, "class-c", k, sd, None, False, None) for v, _ in attribution_variants() for k in METHODS
               for sd in SPREAD_SEEDS]
     lags = {v.name: lag for v, lag in brake_lag_variants(params)}
-    tasks += [(params, v, c, k, sd, None, False, None) for v, _ in brake_lag_variants(params) for c in CONDITIONS
+    tasks += [(params, v, c, k, sd, None, False, None) for v, _ in brake_lag_variants(params) for c in PAPER_CONDITIONS
               for k in METHODS for sd in SPREAD_SEEDS]
     results: dict[tuple[str, str, str], CaseResult] = {}
     spread: dict[tuple[str, str, str, int], dict] = {}
@@ -706,7 +706,7 @@ def _pct(ours: float, paper: float) -> float:
 def _variant_tables(res: dict) -> tuple[dict, dict, list]:
     """Tables 3, 4 and the claims for one variant; ``res[(condition, controller)]``."""
     tables3, tables4, claims = {}, {}, []
-    for cond in CONDITIONS:
+    for cond in PAPER_CONDITIONS:
         row3, row4 = {}, {}
         for i, k in enumerate(METHODS):
             m = res[(cond, k)].metrics
@@ -740,7 +740,7 @@ def _variant_tables(res: dict) -> tuple[dict, dict, list]:
     d_wet = res[("wet", "opt-fuzzy")].metrics["braking_distance_m"]
     d_std = res[("standard", "opt-fuzzy")].metrics["braking_distance_m"]
     claims.append({"condition": "wet vs standard", "claim": "wet stops are longer than dry", "holds": d_wet > d_std})
-    for cond in CONDITIONS:
+    for cond in PAPER_CONDITIONS:
         m = res[(cond, "opt-fuzzy")].metrics
         for key, claim in ESTIMATOR_CLAIMS:
             est = m.get(key, math.nan)
@@ -779,7 +779,7 @@ def summarise(results: dict, wall: float, jobs: int, users: Sequence[str] = ()) 
     # order the worker processes finished them: results.json is the same from run to run
     order = {v.name: i for i, v in enumerate(VARIANTS)}
     ctl = {c: i for i, c in enumerate(tuple(CONTROLLERS) + tuple(users))}
-    cond = {c: i for i, c in enumerate(CONDITIONS)}
+    cond = {c: i for i, c in enumerate(PAPER_CONDITIONS)}
     keys = sorted(results, key=lambda k: (order.get(k[0], len(order)), cond.get(k[1], len(cond)),
                                           ctl.get(k[2], len(ctl)), k))
     cases = [results[k].metrics | {"outputs": results[k].outputs} for k in keys]
@@ -791,7 +791,7 @@ def summarise(results: dict, wall: float, jobs: int, users: Sequence[str] = ()) 
                             "table3": t3, "table4": t4, "claims": claims}
     head = variants[HEADLINE]
     for label in users:
-        for cond in CONDITIONS:
+        for cond in PAPER_CONDITIONS:
             m = results[(HEADLINE, cond, label)].metrics
             extra = {"user_controller": True, "failed": _failed(m), "failure": m.get("failure", "")}
             head["table3"][cond][label] = {"peak_1e4N": _finite(m.get("peak_nlg_force_N")) / 1e4,
@@ -860,7 +860,7 @@ def ranking(results: dict, spread: dict[tuple[str, str, str, int], dict], users:
     out: dict[str, Any] = {"variant": HEADLINE, "seed": seed, "seeds": list(SPREAD_SEEDS),
                            "f_tow_N": f_tow[0] if f_tow else None, "metrics": list(RANKING_METRICS),
                            "conditions": {}, "over_seeds": {}}
-    for cond in CONDITIONS:
+    for cond in PAPER_CONDITIONS:
         rows = []
         for k in ctrls:
             m = results[(HEADLINE, cond, k)].metrics
@@ -899,7 +899,7 @@ def user_seed_spread(spread: dict[tuple[str, str, str, int], dict], users: Seque
     out: dict[str, Any] = {}
     for label in users:
         out[label] = {}
-        for cond in CONDITIONS:
+        for cond in PAPER_CONDITIONS:
             peak, red, lowest, est, bad = [], [], [], [], []
             for sd in SPREAD_SEEDS:
                 m = spread[(HEADLINE, cond, label, sd)]
@@ -932,7 +932,7 @@ def seed_spread(spread: dict[tuple[str, str, str, int], dict]) -> dict[str, Any]
     out: dict[str, Any] = {}
     for vn in SPREAD_VARIANTS:
         out[vn] = {}
-        for cond in CONDITIONS:
+        for cond in PAPER_CONDITIONS:
             red, lowest_peak, lowest_rms, est3, est_cli, air = [], [], [], [], [], []
             for sd in SPREAD_SEEDS:
                 m = {k: spread[(vn, cond, k, sd)] for k in METHODS}
@@ -1011,7 +1011,7 @@ def brake_lag_requirement(braking: dict[tuple[float, str, str, int], dict],
     rows, meets = [], []
     for lag in [chosen] + [lag for _, lag in brake_lag_variants(params)]:
         row: dict[str, Any] = {"tug_time_constant_s": lag, "chosen": lag == chosen, "conditions": {}}
-        for cond in CONDITIONS:
+        for cond in PAPER_CONDITIONS:
             red, opt = [], []
             for sd in SPREAD_SEEDS:
                 m = {k: spread[(HEADLINE, cond, k, sd)] if lag == chosen else braking[(lag, cond, k, sd)]
@@ -1035,10 +1035,10 @@ def _brake_lag_markdown(bl: dict[str, Any]) -> list[str]:
          "against the tug brake's first-order lag `brakes.tug_time_constant`; each lag has its own "
          "Ziegler-Nichols gains. **Bold**: the median meets the target of "
          f"{bl['target_pct']:.0f} %.", "",
-         "| tug brake lag | " + " | ".join(CONDITIONS) + " |", "|---|" + "---|" * len(CONDITIONS)]
+         "| tug brake lag | " + " | ".join(PAPER_CONDITIONS) + " |", "|---|" + "---|" * len(PAPER_CONDITIONS)]
     for row in bl["rows"]:
         cells = []
-        for cond in CONDITIONS:
+        for cond in PAPER_CONDITIONS:
             c = row["conditions"][cond]
             txt = f"{c['reduction_median_pct']:.0f} (" + ", ".join(f"{x:.0f}" for x in c["reduction_pct"]) + ")"
             cells.append(f"**{txt}**" if c["reduction_median_pct"] >= bl["target_pct"] else txt)
@@ -1201,9 +1201,9 @@ def _ranking_markdown(rk: dict[str, Any]) -> list[str]:
          + (f" ({f_tow / 1e3:.1f} kN)" if f_tow else "") + "; estimator error: the UKF's error at the three "
          "largest force extrema (`est_peak_force_error_pct`, the paper's measure). A failed case is not ranked.",
          ""]
-    for cond in CONDITIONS:
+    for cond in PAPER_CONDITIONS:
         L += [f"### {cond}, seed {rk['seed']}", ""] + _ranking_table(rk["conditions"][cond], False) + [""]
-    for cond in CONDITIONS:
+    for cond in PAPER_CONDITIONS:
         L += [f"### {cond}, medians over seeds " + ", ".join(map(str, rk["seeds"])), ""]
         L += _ranking_table(rk["over_seeds"][cond], True) + [""]
     return L
@@ -1332,9 +1332,9 @@ def report_markdown(summary: dict) -> str:
             cells.append(("yes" if ci["holds"] else "**no**") + val)
         L.append(f"| {c['claim']} | {c['condition']} | " + " | ".join(cells) + " |")
     L += ["", "## Peak NLG force per variant (1e4 N: avg-pi / avg-fuzzy / opt-fuzzy)", "",
-          "| variant | what it changes | " + " | ".join(CONDITIONS) + " |", "|---|---|" + "---|" * len(CONDITIONS)]
+          "| variant | what it changes | " + " | ".join(PAPER_CONDITIONS) + " |", "|---|---|" + "---|" * len(PAPER_CONDITIONS)]
     for name, v in V.items():
-        cells = [" / ".join(f"{v['table3'][c][k]['peak_1e4N']:.2f}" for k in METHODS) for c in CONDITIONS]
+        cells = [" / ".join(f"{v['table3'][c][k]['peak_1e4N']:.2f}" for k in METHODS) for c in PAPER_CONDITIONS]
         L.append(f"| {name} | {v['label']} | " + " | ".join(cells) + " |")
     L += [""]
     if summary.get("seed_spread"):
@@ -1462,7 +1462,7 @@ def _explanations(summary: dict) -> str:
 
     def ratios(without, with_):
         return [V[without]["table3"][c][k]["peak_1e4N"] / V[with_]["table3"][c][k]["peak_1e4N"]
-                for c in CONDITIONS for k in METHODS]
+                for c in PAPER_CONDITIONS for k in METHODS]
     r_pm, r_c = ratios("paper-model", "paper-model+ft-feedback"), ratios("consistent-as-published", "consistent")
     red, red_pub = ({c["condition"]: c.get("value_pct") for c in V[v]["claims"] if c["claim"].startswith("peak reduced")}
                     for v in ("paper-model+damped-tyres", HEADLINE))

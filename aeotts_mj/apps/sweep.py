@@ -15,7 +15,7 @@ Spec format
     seed = 2026                      # study seed, integer >= 0 (default 0)
     preset = "paper"                 # "paper" or "b737-800" (default "paper")
     params = "overrides.toml"        # optional [group] field = value file, relative to the spec
-    conditions = ["standard", "wet"] # default ["standard"]; standard, wet, class-c
+    conditions = ["standard", "wet"] # default ["standard"]; standard, wet, class-c, patch-wet, dry-to-wet
     controllers = ["none", "opt-fuzzy"]  # default ["opt-fuzzy"]; none, avg-pi, avg-fuzzy, opt-fuzzy,
                                      # or a user's "path/to/file.py:Class" (relative to the spec's
                                      # folder) or "package.module:Class"
@@ -1054,7 +1054,7 @@ def _wet_only(name: str) -> bool:
 
 def _sensitivity_conditions(spec: Spec, name: str) -> list[str]:
     """The conditions over which the sensitivity to ``name`` is computed and drawn."""
-    return [c for c in spec.conditions if CONDITIONS[c].wet or not _wet_only(name)]
+    return [c for c in spec.conditions if CONDITIONS[c].has_water or not _wet_only(name)]
 
 
 def _unit(base: Params, name: str) -> str:
@@ -1073,7 +1073,7 @@ F_TOW_BAND_MIN = 0.005
 """Relative spread of the cases' F_TOW [-] below which the histogram draws one line
 instead of a band (0.5 %: narrower than a line at the figure's resolution)."""
 COLORS = {"none": "0.55", "avg-pi": "tab:blue", "avg-fuzzy": "tab:orange", "opt-fuzzy": "tab:green"}
-MARKERS = {"standard": "o", "wet": "s", "class-c": "^"}
+MARKERS = {"standard": "o", "wet": "s", "class-c": "^", "patch-wet": "D", "dry-to-wet": "v"}
 
 
 def _safe(name: str) -> str:

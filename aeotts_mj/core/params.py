@@ -655,8 +655,11 @@ PATCH_WET_END_X = 27.0
 wheel at the stop (it starts at x = 0.5 m; 0.5 + 23.7 m for the longer none stop = 24.2 m),
 with 2.8 m for the longer stop on the wet patch itself. The tug's wheels (0.5 m and -3.5 m
 at the start) enter it before and just after the brake onset and are on it through the
-high-deceleration phase; the main wheel, 18.5 m behind the front wheel, enters it 2.4 s
-later, at the start of that phase: the aircraft's wheel meets the water later than the tug.
+high-deceleration phase; the main wheel, 18.5 m behind the front wheel, enters it about 2 s
+later, at the start of that phase: the aircraft's wheel meets the water later than the tug
+(measured with this patch, seed 1: the front wheel's scale drops at t = 0.24 s, the rear's at
+0.60 s, the main wheel's at 2.41 s for opt-fuzzy and 2.28 s for none; the stops end at aircraft
+x = 22.7 m and 24.7 m, the front wheel at x = 23.2 m and 25.2 m, inside the patch).
 No short patch can be entered by both the tug's front wheel and the main wheel while
 braking: over the ~17 m stop they cover the disjoint stretches x = 6..23 m and -13..4 m."""
 PATCH_WET_FILM = 3.0e-3
@@ -699,6 +702,13 @@ class Condition:
     runway_class: str
     patches: tuple = ()
     wet_from_x: float | None = None
+
+    @property
+    def has_water(self) -> bool:
+        """Whether some of the runway carries a water film: the base surface, a patch's
+        ``film_m`` or the wet stretch (the ``wet`` group's parameters matter)."""
+        return (self.wet or self.wet_from_x is not None
+                or any(pt.film_m is not None for pt in self.patches))
 
 
 CONDITIONS: dict[str, Condition] = {
