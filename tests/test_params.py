@@ -186,7 +186,7 @@ def _numeric_fields():
     for group in dataclasses.fields(paper):
         for f in dataclasses.fields(getattr(paper, group.name)):
             check = f.metadata["check"]
-            if check != "bool" and not check.startswith("choice:"):
+            if check not in ("bool", "patches") and not check.startswith("choice:"):
                 yield group.name, f
 
 
@@ -266,3 +266,96 @@ def test_digest_is_of_the_resolved_set(paper):
     assert P.digest(load_params(None, "paper", sets=["tug.mass=1.3e4"])) == d0
     assert P.digest(load_params(None, "paper", sets=["tug.mass=1.31e4"])) != d0
     assert P.digest(preset("paper-model")) != d0
+
+
+# ------------------------------------------------------------ friction patches
+PATCHES_TOML = """
+[[runway.friction_patches]]
+start_x_m = 10
+end_x_m = 20.5
+film_m = 3e-3
+
+[[runway.friction_patches]]
+start_x_m = 20.5
+end_x_m = 30
+mu_scale = 0.5
+"""
+
+
+def test_friction_patches_from_a_toml_array_of_tables_and_from_set(tmp_path, paper):
+    # The two TOML forms give the same patches (an integer x is a float), in the order given.
+    f = tmp_path / "p.toml"
+    f.write_text(PATCHES_TOML)
+    a = P.apply_overrides(paper, P.read_toml(f, "parameter file"), origin=str(f))
+    b = P.apply_overrides(paper, P.parse_set([
+        "runway.friction_patches=[{start_x_m = 10, end_x_m = 20.5, film_m = 3e-3}, "
+        "{start_x_m = 20.5, end_x_m = 30, mu_scale = 0.5}]"]), origin="--set")
+    want = (P.FrictionPatch(10.0, 20.5, film_m=3e-3), P.FrictionPatch(20.5, 30.0, mu_scale=0.5))
+    assert a.runway.friction_patches == b.runway.friction_patches == want
+    # as_dict writes them back as the tables read (no None keys): applying it again is the same set
+    tables = P.as_dict(a)["runway"]["friction_patches"]
+    assert tables == [{"start_x_m": 10.0, "end_x_m": 20.5, "film_m": 3e-3},
+                      {"start_x_m": 20.5, "end_x_m": 30.0, "mu_scale": 0.5}]
+    assert P.apply_overrides(paper, {"runway": {"friction_patches": tables}}) == a
+    assert {r["name"]: r["value"] for r in P.describe(a)}["runway.friction_patches"] == tables
+
+
+def test_digest_changes_with_the_patches_and_not_without(paper):
+    # A set without patches keeps the digest it had before the field existed (the preset
+    # 'paper' at the commit before friction patches: recorded); any patch changes it, and
+    # so does moving one by a centimetre.
+    assert P.digest(paper) == "f229f524538bbccc275f198b1f95355938bf065a79e2923f97ae086638b8910b"
+    one = P.set_dotted(paper, "runway.friction_patches", [{"start_x_m": 10, "end_x_m": 20, "mu_scale": 0.5}])
+    moved = P.set_dotted(paper, "runway.friction_patches", [{"start_x_m": 10.01, "end_x_m": 20, "mu_scale": 0.5}])
+    assert len({P.digest(paper), P.digest(one), P.digest(moved)}) == 3
+
+
+@pytest.mark.parametrize("patches,match", [
+    ([{"start_x_m": 20, "end_x_m": 10, "mu_scale": 0.5}], r"friction_patches\[0\]: end_x_m \(10 m\) must be above"),
+    ([{"start_x_m": 10, "end_x_m": 10, "mu_scale": 0.5}], r"must be above start_x_m"),
+    ([{"start_x_m": 300, "end_x_m": 400, "mu_scale": 0.5}], r"\[300, 400\] m lies outside the runway .* \[-60, 340\] m"),
+    ([{"start_x_m": -70, "end_x_m": 0, "mu_scale": 0.5}], r"lies outside the runway"),
+    ([{"start_x_m": 10, "end_x_m": 20, "mu_scale": -0.1}], r"\[0\]\.mu_scale must be non-negative"),
+    ([{"start_x_m": 10, "end_x_m": 20, "mu_scale": math.nan}], r"\[0\]\.mu_scale must be finite"),
+    ([{"start_x_m": 10, "end_x_m": 20, "mu_scale": math.inf}], r"\[0\]\.mu_scale must be finite"),
+    ([{"start_x_m": 10, "end_x_m": 20, "film_m": -1e-3}], r"\[0\]\.film_m must be non-negative"),
+    ([{"start_x_m": 10, "end_x_m": 20, "film_m": math.nan}], r"\[0\]\.film_m must be finite"),
+    ([{"start_x_m": 10, "end_x_m": 20, "film_m": 3.0}], r"film_m = 3 m is outside its plausible range"),
+    ([{"start_x_m": 10, "end_x_m": 20}], r"exactly one of film_m .* got neither"),
+    ([{"start_x_m": 10, "end_x_m": 20, "film_m": 1e-3, "mu_scale": 0.5}], r"exactly one of film_m .* got both"),
+    ([{"start_x_m": 10, "end_x_m": 20, "mu_scale": 0.5}, {"start_x_m": 0, "end_x_m": 5, "mu_scale": 1},
+      {"start_x_m": 19, "end_x_m": 25, "film_m": 1e-3}],
+     r"friction_patches\[0\] \[10, 20\] m and runway.friction_patches\[2\] \[19, 25\] m overlap"),
+    ([{"start_x_m": 10, "end_x_m": 20, "mu": 0.5}], r"unknown key 'mu'"),
+    ([{"end_x_m": 20, "mu_scale": 0.5}], r"needs start_x_m"),
+    (3, r"must be a list of tables"),
+    ([1.0], r"\[0\] must be a table"),
+])
+def test_bad_friction_patches_are_one_line(paper, patches, match):
+    with pytest.raises(P.ParamError, match=match) as e:
+        P.set_dotted(paper, "runway.friction_patches", patches)
+    assert "\n" not in str(e.value)
+
+
+def test_patch_extent_follows_the_runway_parameters(paper):
+    # The extent is the heightfield's (start_x .. start_x + length): a patch that fits a
+    # longer runway is refused when the runway is shortened under it.
+    p = P.set_dotted(paper, "runway.friction_patches", [{"start_x_m": 300, "end_x_m": 340, "mu_scale": 0.5}])
+    with pytest.raises(P.ParamError, match="lies outside the runway"):
+        P.set_dotted(p, "runway.length", 350.0)
+    assert P.set_dotted(p, "runway.length", 400.0).runway.x_extent() == (-60.0, 340.0)
+
+
+def test_conditions_keep_the_paper_three_apart():
+    # The study iterates over the paper's three (§4); --condition takes all five.
+    assert P.PAPER_CONDITIONS == ("standard", "wet", "class-c")
+    assert set(P.CONDITIONS) == set(P.PAPER_CONDITIONS) | {"patch-wet", "dry-to-wet"}
+    for name in P.PAPER_CONDITIONS:
+        c = P.get_condition(name)
+        assert c.patches == () and c.wet_from_x is None
+    pw, dw = P.get_condition("patch-wet"), P.get_condition("dry-to-wet")
+    assert not pw.wet and not dw.wet and pw.runway_class == dw.runway_class == "A"
+    assert pw.patches == (P.FrictionPatch(P.PATCH_WET_START_X, P.PATCH_WET_END_X, film_m=P.PATCH_WET_FILM),)
+    assert dw.wet_from_x == P.DRY_TO_WET_X
+    assert pw.has_water and dw.has_water and P.get_condition("wet").has_water
+    assert not P.get_condition("standard").has_water

@@ -364,7 +364,7 @@ def friction_patches_from(value: Any, where: str = "runway.friction_patches") ->
 
 
 def check_patches(patches: "tuple[FrictionPatch, ...]", x_lo: float, x_hi: float, runway: str,
-                  where: str = "runway.friction_patches") -> None:
+                  where: str = "runway.friction_patches", labels: "tuple[str, ...] | None" = None) -> None:
     """Check that every patch lies on the runway ``[x_lo, x_hi]`` [m], ends after it starts,
     and that no two overlap.
 
@@ -377,15 +377,17 @@ def check_patches(patches: "tuple[FrictionPatch, ...]", x_lo: float, x_hi: float
     runway : str
         How the runway is named in the message (``the runway``, a file).
     where : str
-        The patches' name, for the message.
+        The patches' name: patch i is ``where[i]`` in a message.
+    labels : tuple of str, optional
+        Each patch's own name in a message instead (patches from several sources).
 
     Raises
     ------
     ParamError
         One line naming the patch (or the two overlapping patches) and the problem.
     """
-    for i, pt in enumerate(patches):
-        here = f"{where}[{i}]"
+    names = labels if labels is not None else tuple(f"{where}[{i}]" for i in range(len(patches)))
+    for here, pt in zip(names, patches):
         if not pt.end_x_m > pt.start_x_m:
             raise ParamError(f"{here}: end_x_m ({pt.end_x_m:g} m) must be above start_x_m ({pt.start_x_m:g} m)")
         if pt.start_x_m < x_lo or pt.end_x_m > x_hi:
@@ -394,9 +396,10 @@ def check_patches(patches: "tuple[FrictionPatch, ...]", x_lo: float, x_hi: float
     order = sorted(range(len(patches)), key=lambda j: patches[j].start_x_m)
     for a, b in zip(order, order[1:]):
         if patches[b].start_x_m < patches[a].end_x_m:
-            pa, pb = patches[a], patches[b]
-            raise ParamError(f"{where}[{a}] [{pa.start_x_m:g}, {pa.end_x_m:g}] m and {where}[{b}] "
-                             f"[{pb.start_x_m:g}, {pb.end_x_m:g}] m overlap")
+            first, second = sorted((a, b))
+            pf, ps = patches[first], patches[second]
+            raise ParamError(f"{names[first]} [{pf.start_x_m:g}, {pf.end_x_m:g}] m and {names[second]} "
+                             f"[{ps.start_x_m:g}, {ps.end_x_m:g}] m overlap")
 
 
 # ----------------------------------------------------------------------- runway

@@ -75,14 +75,8 @@ def run_patches(params: Params, condition: Condition, extent: tuple[float, float
                          FrictionPatch(condition.wet_from_x, x_hi, film_m=params.wet.film_thickness)))
     if not labelled:
         return ()
-    for label, pt in labelled:
-        check_patches((pt,), x_lo, x_hi, runway, where=label)
-    labelled.sort(key=lambda lp: lp[1].start_x_m)
-    for (la, a), (lb, b) in zip(labelled, labelled[1:]):
-        if b.start_x_m < a.end_x_m:
-            raise ParamError(f"{la} [{a.start_x_m:g}, {a.end_x_m:g}] m and {lb} [{b.start_x_m:g}, "
-                             f"{b.end_x_m:g}] m overlap")
-    return tuple(pt for _, pt in labelled)
+    check_patches(tuple(pt for _, pt in labelled), x_lo, x_hi, runway, labels=tuple(lb for lb, _ in labelled))
+    return tuple(sorted((pt for _, pt in labelled), key=lambda pt: pt.start_x_m))
 
 
 def patch_at(patches: Sequence[FrictionPatch], x: float) -> FrictionPatch | None:
