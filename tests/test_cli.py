@@ -74,6 +74,12 @@ def test_bad_arguments(args, needle):
     ("[tug\nmass = 1\n", "malformed TOML"),
     ("[tugg]\nmass = 1\n", "unknown parameter group"),
     ("[puhs]\nfront_angle = 120\n", "puhs.front_angle"),
+    ("[[runway.friction_patches]]\nstart_x_m = 10\nend_x_m = 5\nmu_scale = 0.5\n",
+     "runway.friction_patches[0]: end_x_m (5 m) must be above start_x_m (10 m)"),
+    ("[[runway.friction_patches]]\nstart_x_m = 300\nend_x_m = 350\nfilm_m = 1e-3\n", "lies outside the runway"),
+    ("[runway]\nfriction_patches = [{start_x_m = 0, end_x_m = 9, mu_scale = 0.5}, "
+     "{start_x_m = 8, end_x_m = 12, mu_scale = 0.7}]\n", "[0, 9] m and runway.friction_patches[1] [8, 12] m overlap"),
+    ("[[runway.friction_patches]]\nstart_x_m = 0\nend_x_m = 9\n", "exactly one of film_m"),
 ])
 def test_bad_parameter_files(tmp_path, toml, needle):
     f = tmp_path / "p.toml"
@@ -333,6 +339,12 @@ def test_run_refuses_a_broken_terrain_file(tmp_path, breakage, needle):
     (["--set", "tug.mass=heavy"], "tug.mass must be a number"),
     (["--set", "tug.mass=1e308"], "plausible range"),
     (["--rerun", "rec.txt"], "FILE.rrd"),
+    (["--set", "runway.friction_patches=[{start_x_m = 10, end_x_m = 20, mu_scale = -1}]"],
+     "runway.friction_patches[0].mu_scale must be non-negative"),
+    (["--set", "runway.friction_patches=[{start_x_m = 10, end_x_m = 20, film_m = nan}]"],
+     "runway.friction_patches[0].film_m must be finite"),
+    (["--condition", "patch-wet", "--set", "runway.friction_patches=[{start_x_m = 20, end_x_m = 40, mu_scale = 1}]"],
+     "runway.friction_patches[0] [20, 40] m and condition patch-wet's patch 0 [3, 27] m overlap"),
 ])
 def test_run_and_crosscheck_options_are_validated(tmp_path, args, needle):
     for cmd in ("run", "crosscheck"):
@@ -520,3 +532,24 @@ def test_a_runway_that_does_not_cover_the_train_is_bad_input(tmp_path):
     line = _one_line_error(aeotts("run", "--controller", "none", "--set", "runway.start_x=0", "--quiet",
                                   "--out", str(out)))
     assert "off the runway heightfield at the start" in line and not out.exists()
+
+
+def test_patch_wet_run_records_the_front_wheel_entering_the_patch(tmp_path):
+    # 0.3 s of patch-wet: the tug's front wheel, 0.5 m ahead of the tug's CG (tug_x_m = 0 at
+    # the start), reaches the patch at world x = 3 m near t = 0.22 s at 11.1 m/s. Its scale
+    # column is 1 before and the 3 mm film's after, held per 10 ms period: it changes on the
+    # first row whose period began on the patch, so within one period's travel (0.11 m) past
+    # the edge; the rear wheel (4 m behind) and the main wheel stay dry.
+    out = tmp_path / "o"
+    p = aeotts("run", "--condition", "patch-wet", "--duration", "0.3", "--quiet", "--json", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["condition"] == "patch-wet"
+    from aeotts_mj.core.result import read_csv
+    cols, _ = read_csv(out / "paper_patch-wet_opt-fuzzy_seed1.csv")
+    front = cols["tug_front_surface_scale"]
+    k = int(np.argmax(front < 1.0))
+    assert k > 0 and np.all(front[:k] == 1.0) and np.all(front[k:] == pytest.approx(0.60, abs=0.02))
+    x_prev = cols["tug_x_m"][k - 1] + 0.5          # the front wheel at the start of row k's period
+    assert 3.0 - 0.01 <= x_prev <= 3.0 + 0.12, x_prev
+    assert cols["tug_x_m"][k - 2] + 0.5 < 3.0
+    assert np.all(cols["tug_rear_surface_scale"] == 1.0) and np.all(cols["main_surface_scale"] == 1.0)
