@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from conftest import cli_env
 from aeotts_mj.core.presets import preset
+from aeotts_mj.core.result import read_csv
 
 
 def aeotts(*args, cwd=None, timeout=300):
@@ -544,7 +545,6 @@ def test_patch_wet_run_records_the_front_wheel_entering_the_patch(tmp_path):
     p = aeotts("run", "--condition", "patch-wet", "--duration", "0.3", "--quiet", "--json", "--out", str(out))
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout)["condition"] == "patch-wet"
-    from aeotts_mj.core.result import read_csv
     cols, _ = read_csv(out / "paper_patch-wet_opt-fuzzy_seed1.csv")
     front = cols["tug_front_surface_scale"]
     k = int(np.argmax(front < 1.0))

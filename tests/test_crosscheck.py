@@ -16,8 +16,9 @@ import json
 import pytest
 
 from aeotts_mj.apps import crosscheck as X
-from aeotts_mj.core.params import ParamError
+from aeotts_mj.core.params import PATCH_WET_START_X, ParamError
 from aeotts_mj.core.presets import preset
+from aeotts_mj.loop import analytic as analytic_loop
 
 SMALL_STEP = 1e-4
 """MuJoCo physics step [s] of the convergence tests (control period kept at 10 ms)."""
@@ -254,3 +255,72 @@ def test_mujoco_tyre_slip_is_consistent_with_its_sensors():
     s = _case("standard", "opt-fuzzy")["mujoco_slip_split"]
     assert abs(s["tug_front_mean"]) < 0.1 * s["predicted_mean"]
     assert abs(s["tug_rear_mean"]) < 0.1 * s["predicted_mean"]
+
+
+# ------------------------------------------------------------ friction patches
+PATCH_WHEEL_OFFSETS = {"tug_front": ("tug_x_m", 0.5), "tug_rear": ("tug_x_m", -3.5), "main": ("aircraft_x_m", -18.0)}
+"""World x of each wheel at the start [m] and the coordinate that moves it: Table 1's l1 = 0.5 m
+ahead of and lr = 3.5 m behind the tug's CG; the main wheel l2 + l4 + l5 = 18 m behind it."""
+
+
+@functools.lru_cache(maxsize=None)
+def _patch_runs():
+    p, torque = _paper(), X.PRESCRIBED_CASES["tug-unbraked"]
+    rm = X.run_mujoco(p, "patch-wet", "none", 1, tug_brake_torque=torque, duration=2.6)
+    ra = analytic_loop.simulate(p, "patch-wet", "none", 1, tug_brake_torque=torque, duration=2.6)
+    return rm, ra
+
+
+def _entry(result, wheel):
+    """(row, wheel x [m] at the start of the row's period) of the first change of the wheel's scale."""
+    c = result.columns
+    s = c[f"{wheel}_surface_scale"]
+    changed = abs(s - s[0]) > 1e-9
+    assert changed.any(), wheel
+    k = int(changed.argmax())
+    col, x0 = PATCH_WHEEL_OFFSETS[wheel]
+    return k, float(c[col][k - 1]) + x0
+
+
+@pytest.mark.slow
+def test_both_engines_read_the_same_patch_at_the_same_wheel_x():
+    # patch-wet, the tug unbraked, the aircraft on its anti-skid, 2.6 s: each wheel's scale
+    # column drops to the 3 mm film's when the wheel's contact point has passed
+    # PATCH_WET_START_X = 3 m, in both engines on the same row (measured: rows 24, 60 and
+    # 228 in both). Tolerances: the scale is held per 10 ms period from the state at its
+    # start, so the wheel's x at that start lies in [3 m, 3 m + one period's travel] (0.11 m at
+    # 11.1 m/s; + 1 mm for the tug's pitch, 4e-5 rad, which the CG offsets leave out); the two
+    # engines' wheel x there agree within 1 cm (measured 0.4 mm tug, 2.2 mm main: the two
+    # models' trajectories), and a period apart at most, should the edge fall between them.
+    rm, ra = _patch_runs()
+    rows = {}
+    for wheel in PATCH_WHEEL_OFFSETS:
+        (km, xm), (ka, xa) = _entry(rm, wheel), _entry(ra, wheel)
+        v = float(rm.columns["aircraft_speed_mps"][km - 1])
+        for x in (xm, xa):
+            assert PATCH_WET_START_X - 1e-3 <= x <= PATCH_WET_START_X + v * 0.01 + 1e-3, (wheel, x)
+        assert abs(xm - xa) < 0.01, (wheel, xm, xa)
+        assert abs(km - ka) <= 1, (wheel, km, ka)
+        for r, k in ((rm, km), (ra, ka)):
+            assert r.columns[f"{wheel}_surface_scale"][k] == pytest.approx(0.6, abs=0.03)   # the 3 mm film's
+        rows[wheel] = km
+    # the main wheel, 18.5 m behind the front wheel, meets the water 1.5 s or more after the tug's
+    # rear wheel (measured 1.68 s): the wheel's x, not the condition, sets the scale
+    assert (rows["main"] - rows["tug_rear"]) * 0.01 > 1.5
+
+
+@pytest.mark.slow
+def test_both_engines_drop_the_main_braking_force_on_the_patch():
+    # On its anti-skid (peak slip) the main wheel's braking force falls with the surface scale:
+    # measured 299.5 kN the period before the patch, 216.5 kN five periods on (ratio 0.723,
+    # MuJoCo) and 0.722 (analytic). The two ratios agree within 2 % (the closed-loop NLG peak
+    # tolerance of TOLERANCES is 10 %; the two models' main-gear loads agree to ~1 %), and the
+    # drop is real: below 0.85 (the Stribeck rise over 50 ms, 0.3 m/s slower, is < 2 %).
+    rm, ra = _patch_runs()
+    ratios = []
+    for r in (rm, ra):
+        k, _ = _entry(r, "main")
+        f = r.columns["main_braking_force_N"]
+        ratios.append(float(f[k + 5] / f[k - 1]))
+    assert ratios[0] < 0.85 and ratios[1] < 0.85, ratios
+    assert ratios[0] == pytest.approx(ratios[1], rel=0.02)
