@@ -330,7 +330,7 @@ def test_both_engines_implement_the_physics_interface():
     from aeotts_mj.engines.mujoco_physics import MujocoPhysics
     members = {n: v for n, v in vars(physics.Physics).items() if not n.startswith("_")}
     assert {"set_inputs", "advance", "time", "speeds", "wheel_spins", "normal_loads", "antiskid_load",
-            "record", "meta", "stepping"} <= set(members)
+            "wheel_x", "record", "meta", "stepping"} <= set(members)
     for cls in (A.AnalyticPhysics, MujocoPhysics):
         for name, proto in members.items():
             impl = getattr(cls, name)
@@ -340,3 +340,19 @@ def test_both_engines_implement_the_physics_interface():
                 assert list(inspect.signature(impl).parameters) == list(inspect.signature(proto).parameters), \
                     (cls.__name__, name)
         assert "period" in physics.Physics.__annotations__
+
+
+def test_wheel_x_is_the_geometry_in_the_runway_frame():
+    # At the start the wheels stand where Table 1 puts them about the tug's CG at x = 0:
+    # front l1 = 0.5 m ahead, rear lr = 3.5 m behind, the main wheel l2 + l4 + l5 = 18 m
+    # behind (within 1 mm: the start's pitch, 1e-5 rad over 3.5 m, and the clamp's settling);
+    # the same frame as MuJoCo's wheel bodies (test_crosscheck's patch tests compare the two).
+    # Moved forward by 5 m, each wheel is 5 m further (the pitch kept).
+    am = A.AnalyticModel(_paper())
+    y = am.initial_state()
+    x0 = A.AnalyticPhysics(am).wheel_x()
+    assert x0 == pytest.approx((0.5, -3.5, -18.0), abs=1e-3)
+    y = y.copy()
+    y[A.I["x1"]] += 5.0
+    y[A.I["x2"]] += 5.0
+    assert am.wheel_x(y) == pytest.approx(tuple(x + 5.0 for x in x0), abs=1e-12)
