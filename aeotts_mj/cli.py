@@ -28,7 +28,8 @@ from typing import Callable
 
 from aeotts_mj import __version__
 from aeotts_mj.core.errors import SimulationFailed, UserError
-from aeotts_mj.core.params import CONDITIONS, CONTROLLERS, PRESETS, ParamError, SimParams
+from aeotts_mj.core.params import (CONDITIONS, CONTROLLERS, DRY_TO_WET_X, PATCH_WET_END_X, PATCH_WET_FILM,
+                                   PATCH_WET_START_X, PRESETS, ParamError, SimParams)
 from aeotts_mj.core.result import jsonable
 
 __all__ = ["main"]
@@ -617,10 +618,11 @@ def _case_args(sp) -> None:
     """--condition, --controller, --seed, --runway, --speed-kmh, --set: one braking case
     (run, crosscheck)."""
     sp.add_argument("--condition", default="standard", choices=list(CONDITIONS),
-                    help="standard (dry, class A), wet (wet, class A), class-c (dry, class C): the paper's three; "
-                    "patch-wet (dry class A with a 3 mm wet patch at x = 3..27 m, where the stop decelerates "
-                    "hardest), dry-to-wet (dry class A, wet from x = 14.5 m on); runway.friction_patches adds "
-                    "patches to any (default: standard)")
+                    help=f"standard (dry, class A), wet (wet, class A), class-c (dry, class C): the paper's three; "
+                    f"patch-wet (dry class A with a {PATCH_WET_FILM * 1e3:g} mm wet patch at x = "
+                    f"{PATCH_WET_START_X:g}..{PATCH_WET_END_X:g} m, met by the tug first and by the main wheel as "
+                    f"the stop decelerates hardest), dry-to-wet (dry class A, wet from x = {DRY_TO_WET_X:g} m on); "
+                    f"runway.friction_patches adds patches to any (default: standard)")
     sp.add_argument("--controller", default="opt-fuzzy", type=_controller_arg, metavar="NAME|FILE.py:CLASS",
                     help="none (tug does not brake), avg-pi, avg-fuzzy, opt-fuzzy, or a user's controller "
                     "path/to/file.py:ClassName or package.module:ClassName written against aeotts_mj.control.interface "
