@@ -539,7 +539,13 @@ class AnalyticModel:
     def wheel_x(self, y) -> tuple[float, float, float]:
         """World x of the three wheel centres [m] at state ``y`` (tug front, tug rear, main):
         the tug's wheels turned with its pitch about its CG, the main wheel ``l5`` behind the
-        fuselage's CG; the frame of :meth:`road_at` (the runway's)."""
+        fuselage's CG; the frame of :meth:`road_at` (the runway's).
+
+        Parameters
+        ----------
+        y : array_like
+            The state vector (:data:`STATE` order).
+        """
         x1, th1, x2 = float(y[I["x1"]]), float(y[I["th1"]]), float(y[I["x2"]])
         cs, sn = math.cos(th1), math.sin(th1)
         (fx, fz), (rx, rz) = self.tug_wheels
