@@ -26,7 +26,7 @@ from aeotts_mj.core.resources import write_atomic  # noqa: F401  (re-exported: r
 __all__ = [
     "WHEEL_SIGNALS", "TRAIN_SIGNALS", "COLUMNS", "MEMORY_BUDGET_BYTES",
     "preallocation_bytes", "read_csv", "Result", "make_output_dir", "jsonable",
-    "record_estimate", "EXTREMA_THRESHOLD", "PAPER_EXTREMA", "force_extrema", "estimator_metrics",
+    "record_estimate", "onboard_metrics", "MU_CHANGE_REL", "MU_CONVERGED_REL", "EXTREMA_THRESHOLD", "PAPER_EXTREMA", "force_extrema", "estimator_metrics",
 ]
 
 WHEEL_SIGNALS = ("slip", "slip_target", "normal_load_N", "braking_force_N", "brake_torque_Nm",
@@ -41,7 +41,8 @@ TRAIN_SIGNALS = ("time_s", "ft_N", "ft_est_N", "fgf_N", "puhs_front_N", "puhs_re
                  "tug_z_m", "tug_pitch_rad", "aircraft_z_m", "aircraft_pitch_rad", "nlg_strut_m", "mlg_strut_m",
                  "brake_pressure_front_Pa", "brake_pressure_rear_Pa", "required_force_N",
                  "ft_est_valid", "tug_front_load_est_N", "tug_rear_load_est_N", "tug_front_scale_est",
-                 "tug_rear_scale_est", "friction_excited")
+                 "tug_rear_scale_est", "friction_excited", "tug_front_mu_peak", "tug_front_mu_peak_est",
+                 "tug_rear_mu_peak", "tug_rear_mu_peak_est")
 COLUMNS = (TRAIN_SIGNALS + tuple(f"{w}_{s}" for w in WHEELS for s in WHEEL_SIGNALS)
            + tuple(f"qpos_{j}" for j in JOINTS))
 """Every column of a Result. ``qpos_<joint>`` is the MuJoCo joint coordinate (m or rad),
@@ -218,6 +219,11 @@ class Result:
             if limit:
                 out["operator_limit_ratio"] = a["operator_limit_ratio"]
         out.update(estimator_metrics(c, wmask))
+        out["sensing_model"] = self.meta.get("sensing_model", "oracle")
+        if out["sensing_model"] == "onboard":
+            out.update(onboard_metrics(c, wmask))
+            onset_known = self.meta.get("onset_known_s")
+            out["onset_detect_delay_s"] = (onset_known - self.brake_onset_s) if onset_known is not None else None
         sim_t = float(t[-1]) if t.size else 0.0
         out["sim_time_s"] = sim_t
         out["wall_time_s"] = float(self.wall_time_s)
@@ -463,3 +469,68 @@ def estimator_metrics(c: dict[str, np.ndarray], wmask: np.ndarray) -> dict[str, 
         "est_speed_rmse_mps": float(np.sqrt(np.mean(v_err ** 2))),
         "est_distance_error_m": float(abs((x2e[-1] - x2e[0]) - (x2[-1] - x2[0]))),
     }
+
+
+MU_CHANGE_REL = 0.05
+"""A change of the plant's peak friction between two samples larger than this fraction
+starts a convergence measurement (``mu_convergence_time_s``): a patch edge or the wet
+film's onset, not the slow drift of μ* with the speed (< 0.1 % per sample)."""
+
+MU_CONVERGED_REL = 0.10
+"""The estimate has converged when it is within this fraction of the plant's peak friction
+(issue 18's target: 10 %)."""
+
+
+def onboard_metrics(c: dict[str, np.ndarray], wmask: np.ndarray) -> dict[str, Any]:
+    """The measures of the onboard estimates over the braking window (``aeotts run --json``).
+
+    * ``load_est_rmse_N``: per tug axle, the RMS of the estimated minus the plant's normal
+      load [N];
+    * ``mu_est_error_pct``: the RMS of the relative error of the estimated peak friction μ*
+      of both tug tyres, over the samples after the friction estimate's first excitation
+      [%] (None if it never was excited: it then stayed on its prior);
+    * ``mu_excited_pct``: the share of the window's samples in which it was excited [%];
+    * ``mu_convergence_time_s``: after each change of the plant's μ* under a tug tyre by
+      more than :data:`MU_CHANGE_REL` in the window, the time until the estimate is within
+      :data:`MU_CONVERGED_REL` of it (None: not within the window).
+
+    Parameters
+    ----------
+    c : dict of str to numpy.ndarray
+        The run's columns.
+    wmask : numpy.ndarray of bool
+        The braking window (:meth:`Result.window`).
+
+    Returns
+    -------
+    dict
+        The measures above.
+    """
+    out: dict[str, Any] = {}
+    rmse = {}
+    for w in ("tug_front", "tug_rear"):
+        est, true = c[f"{w}_load_est_N"][wmask], c[f"{w}_normal_load_N"][wmask]
+        ok = np.isfinite(est)
+        rmse[w] = float(np.sqrt(np.mean((est[ok] - true[ok]) ** 2))) if ok.any() else None
+    out["load_est_rmse_N"] = rmse
+    t = c["time_s"][wmask]
+    exc = c["friction_excited"][wmask] == 1.0
+    out["mu_excited_pct"] = float(100.0 * np.mean(exc)) if exc.size else 0.0
+    errs = []
+    conv = []
+    after = np.cumsum(exc) > 0
+    for w in ("tug_front", "tug_rear"):
+        mu, mu_e = c[f"{w}_mu_peak"][wmask], c[f"{w}_mu_peak_est"][wmask]
+        rel = mu_e / mu - 1.0
+        ok = after & np.isfinite(rel)
+        errs.append(rel[ok])
+        jumps = np.flatnonzero(np.abs(np.diff(mu) / mu[:-1]) > MU_CHANGE_REL) + 1
+        for j in jumps:
+            within = np.flatnonzero(np.abs(rel[j:]) <= MU_CONVERGED_REL)
+            conv.append({"wheel": w, "change_t_s": float(t[j]),
+                         "time_s": float(t[j + within[0]] - t[j]) if within.size else None})
+    e = np.concatenate(errs)
+    out["mu_est_error_pct"] = float(100.0 * np.sqrt(np.mean(e ** 2))) if e.size else None
+    out["mu_convergence_time_s"] = conv
+    return out
+

@@ -40,7 +40,7 @@ from aeotts_mj.core.names import WHEELS
 from aeotts_mj.core.params import Condition, Params
 from aeotts_mj.core.result import COLUMNS, Result, record_estimate
 from aeotts_mj.engines.physics import Physics
-from aeotts_mj.laws import surface
+from aeotts_mj.laws import surface, tire
 from aeotts_mj.laws.brakes import AntiSkid
 from aeotts_mj.control.onset import OnsetDetector
 from aeotts_mj.laws.sensors import OnboardSensors, Sensors
@@ -108,6 +108,10 @@ def record_diagnostics(diag, slip_targets: list[float], extra: dict[str, np.ndar
 _LOOP_KEYS = tuple((f"{w}_slip_target", f"{w}_omega_meas_radps") for w in WHEELS)
 """The per-wheel columns the loop writes (target slip, measured spin); the engine writes the
 rest but :data:`_SCALE_KEYS`."""
+_MU_KEYS = tuple((f"{w}_mu_peak", f"{w}_mu_peak_est") for w in WHEELS[:2])
+"""The tug tyres' peak-friction columns the loop writes under ``onboard``: the plant's μ* at
+the true speed and surface, and the estimate's at the estimated speed and surface [-]."""
+
 _SCALE_KEYS = tuple(f"{w}_surface_scale" for w in WHEELS)
 """The per-wheel surface friction scale columns the loop writes (the scales it holds)."""
 
@@ -218,6 +222,7 @@ class ControlLoop:
         # the sensing model (docs/sensing.md): onboard adds the brake transducers and the data
         # link, and takes the loads, the surface and the onset away
         sensing = params.sensing.model
+        tug_tire = params.tug_tire
         onb = detector = None
         t_link = math.inf
         if sensing == "onboard":
@@ -334,6 +339,12 @@ class ControlLoop:
                 self._record(cols, k, est, (a1m, a2m), om, slip_targets, required, tb)
                 for key, s_ in zip(_SCALE_KEYS, scales):
                     cols[key][k] = s_
+                if onb is not None and est is not None and est.s1 is not None:
+                    # the peak friction of each tug tyre, the plant's and the estimate's (docs/sensing.md)
+                    v_t, v_e = max(v_now[0], 0.0), max(est.v1, 0.0)
+                    for (kt, ke), s_t, s_e in zip(_MU_KEYS, scales[:2], (est.s1, est.s2)):
+                        cols[kt][k] = tire.peak(v_t, tug_tire, s_t)[1]
+                        cols[ke][k] = tire.peak(v_e, tug_tire, s_e)[1]
                 c7 = clock()
                 for i_, dt_ in enumerate((c1 - c0, c2 - c1, c3 - c2, c4 - c3, c5 - c4, c6 - c5, c7 - c6)):
                     stage[i_] += dt_
@@ -348,6 +359,9 @@ class ControlLoop:
         wall = clock() - wall0
         meta = ph.meta(k_last)
         meta["stage_wall_time_s"] = dict(zip(STAGES, stage))
+        meta["sensing_model"] = sensing
+        if onb is not None:
+            meta["onset_known_s"] = t_known if math.isfinite(t_known) else None
         result = Result(condition=self.condition.name, controller=self.controller_name, seed=self.seed,
                         columns={k_: v[:n].copy() for k_, v in cols.items()}, brake_onset_s=onset,
                         stopped=stopped, partial=bool(failure), failure=failure, wall_time_s=wall, meta=meta)
