@@ -709,6 +709,7 @@ class UKFEstimator(Estimator):
             N1, N2, N3 = le.front, le.rear, le.main
         else:
             N1, N2, N3 = normal_loads
+        given_scales = scales is not None
         if scales is None:              # onboard: the surface under the tug from its friction estimates
             s1, s2 = self._s_hat
             scales = (s1, s2, 0.5 * (s1 + s2))
@@ -721,7 +722,7 @@ class UKFEstimator(Estimator):
         if self.onboard:                # the friction of the tug's tyres, from this step's wheel equations
             fe1 = self._fric[0].step(max(Tb1, 0.0), omega[0], v1_prior, 0.5 * (N1 + N_prev[0]))
             fe2 = self._fric[1].step(max(Tb2, 0.0), omega[1], v1_prior, 0.5 * (N2 + N_prev[1]))
-            self._s_hat = (fe1.scale, fe2.scale)
+            self._s_hat = (fe1.scale, fe2.scale) if not given_scales else (scales[0], scales[1])
             self._s_excited = fe1.excited or fe2.excited
         theta = ((N1 - self._N10) / self._k1 - (N2 - self._N20) / self._k2) / self._wheelbase
         F_GF = N1 + N2 - self._m1g

@@ -494,6 +494,11 @@ class SensingParams:
                             check="nonnegative", bounds=(0.0, 1.0))
     link_speed_noise_std: float = P(0.02, "rad/s", "chosen: the aircraft's own wheel-speed transducer, as the "
                                     "tug's", check="nonnegative")
+    known_loads: bool = P(False, "-", "chosen: an attribution experiment, not a real tug: onboard, but the estimator "
+                          "is given the plant's tyre normal loads (as under oracle), to measure what knowing them is "
+                          "worth (the study's section on the oracle)", check="bool")
+    known_friction: bool = P(False, "-", "chosen: an attribution experiment, not a real tug: onboard, but the "
+                             "estimator is given the plant's surface friction scales", check="bool")
     onset_detect_force: float = P(5.0e3, "N", "chosen: the onboard tug (no data link) declares the pilot's brake "
                                   "onset when its estimated main-tyre braking force exceeds this: above the "
                                   "estimate's free-rolling noise (about 1 kN), far below the braking forces "

@@ -228,6 +228,7 @@ class ControlLoop:
         if sensing == "onboard":
             sg = params.sensing
             onb = OnboardSensors(sg, bp.tug_torque_gain, self.seed, period)
+            known_loads, known_friction = sg.known_loads, sg.known_friction
             if sg.data_link:
                 t_link = onset + sg.link_latency
             else:
@@ -288,7 +289,10 @@ class ControlLoop:
                 else:    # onboard: only what the tug measures (docs/sensing.md)
                     p_sensed, tb_tug = onb.brakes(b0.p, b1.p)
                     om = (om[0], om[1], onb.main_wheel(spins[2]))
-                    oracle, loads_in, scales_in = None, None, None
+                    oracle = None
+                    # the attribution switches hand the estimator the plant's loads or surface
+                    loads_in = loads if known_loads else None
+                    scales_in = scales if known_friction else None
                     t_known = t_link if t >= t_link else math.inf
                     if detector is not None:
                         t_known = detector.t_onset
