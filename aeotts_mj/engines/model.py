@@ -27,7 +27,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from aeotts_mj.engines import callbacks
+from aeotts_mj.engines import callbacks, plant_jit
 from aeotts_mj.laws import terrain
 from aeotts_mj.core.errors import UserError
 from aeotts_mj.core.names import ACTUATORS, BODIES, JOINTS, SITES, TENDONS, WHEELS  # noqa: F401  (model.JOINTS, ...)
@@ -188,6 +188,7 @@ def build(params: Params, profile, scene: Path | None = None) -> AeottsModel:
     t, a, gr, pu, sim = params.tug, params.aircraft, params.gear, params.puhs, params.sim
     spec.option.timestep = sim.timestep
     spec.option.gravity = [0.0, 0.0, -G]
+    spec.nuserdata = plant_jit.NUSERDATA  # the native passive callback's slots (plant_jit.py)
 
     body = lambda n: _find(spec.body, n, "body")  # noqa: E731
     site = lambda n: _find(spec.site, n, "site")  # noqa: E731

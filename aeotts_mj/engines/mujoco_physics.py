@@ -59,7 +59,8 @@ class MujocoPhysics:
     @contextlib.contextmanager
     def stepping(self) -> Iterator[None]:
         """The plant's callbacks installed; on entry the plant's forces at the initial state."""
-        with callbacks.installed(self.owner, self.plant.passive, self.plant.control):
+        passive, control, self._steps = self.plant.stepper(self.d)
+        with callbacks.installed(self.owner, passive, control):
             mujoco.mj_forward(self.m, self.d)   # the plant's forces at the initial state, for row 0
             yield
 
@@ -71,9 +72,7 @@ class MujocoPhysics:
         """``sim.control_substeps`` MuJoCo steps; ``""`` or why they failed."""
         m, d, pl = self.m, self.d, self.plant
         try:
-            for _ in range(self.N):
-                mujoco.mj_step(m, d)
-                pl.commit()
+            self._steps(m, d, self.N)
         except Exception as exc:  # an exception inside a callback propagates out of mj_step
             return f"{type(exc).__name__}: {exc}"
         bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number

@@ -495,6 +495,20 @@ class Plant:
         for w in self.wheels:
             w.z = w.z_next
 
+    def stepper(self, d: mujoco.MjData) -> tuple:
+        """What a run on ``d`` installs and calls: ``(passive, control, step)``.
+
+        ``passive`` and ``control`` go to :func:`callbacks.installed`; with them
+        installed, ``step(m, d, n)`` takes ``n`` physics steps, each followed by the
+        bristle commit (here: ``mj_step`` then :meth:`commit`, ``n`` times).
+        """
+        return self.passive, self.control, self._python_steps
+
+    def _python_steps(self, m: mujoco.MjModel, d: mujoco.MjData, n: int) -> None:
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+            self.commit()
+
     def set_inputs(self, caps, scales, servo_slips=(-1.0, -1.0, -1.0)) -> None:
         """Inputs held over the next control period, per wheel (tug front, tug rear, main).
 
@@ -560,6 +574,7 @@ class CompiledPlant(Plant):
         self._out = np.zeros(J.O_N)
         super().__init__(am)
         self._fn_passive, self._fn_commit, _ = J.kernel()
+        J.native()   # now: its probe compiles a model, which must not happen with callbacks installed
         st = np.zeros((len(self.wheels), J.S_N))
         for n, w in enumerate(self.wheels):
             for name, col in _STATE_COLUMNS.items():
@@ -586,6 +601,8 @@ class CompiledPlant(Plant):
         self._d = None
         self._views = None
         self._tab = None
+        self._clock = None
+        self._native = None
         self.passive = self._passive
         self.control = None
 
@@ -608,11 +625,45 @@ class CompiledPlant(Plant):
         self._out[plant_jit.O_OFF] = 1.0 if value else 0.0
 
     def _bind(self, d: mujoco.MjData) -> None:
-        """Views of ``d``'s arrays and the address table of the compiled call (once per MjData)."""
+        """Views of ``d``'s arrays and the address table of the compiled call (once per
+        MjData); with the native callback available and ``d`` laid out as it expects,
+        the table's address goes to ``d.userdata`` (``plant_jit.NUSERDATA``)."""
+        J = plant_jit
         views = (d.qpos, d.qvel, d.qacc, d.xpos, d.qfrc_passive, d.ctrl)
-        self._tab = plant_jit.table(*views, self._act, self._wf, self._wi, self._st, self._roads, self._slopes,
-                                    self._pi, self._pf, self._out, self._acc)
-        self._views, self._d = views, d
+        nat = J.native()
+        native_ok = nat is not None and J.data_bound(d, nat["offsets"])
+        self._clock = np.array([math.nan, 0.0])
+        self._tab = J.table(*views, self._act, self._wf, self._wi, self._st, self._roads, self._slopes,
+                            self._pi, self._pf, self._out, self._acc,
+                            time_addr=d._address + nat["offsets"][1] if native_ok else 0,
+                            clock=self._clock if native_ok else None)
+        self._views, self._d, self._native = views, d, nat if native_ok else None
+        if native_ok:
+            u = d.userdata.view(np.int64)
+            addr = int(self._tab.ctypes.data)
+            u[J.U_TABLE], u[J.U_CHECK] = addr, addr ^ J.USERDATA_CHECK
+
+    def stepper(self, d: mujoco.MjData) -> tuple:
+        """As :meth:`Plant.stepper`. With the native callback (``plant_jit.native``):
+        ``(C function pointer, None, step)`` where ``step`` is one
+        ``mujoco.mj_step(m, d, nstep=n)`` (the callback commits the bristles when it sees
+        a new time, ``plant_jit.native_step``; the last step's commit follows the call),
+        which raises RuntimeError if the callback did not run in every step (``d.userdata``
+        reset). Otherwise the compiled kernel from a Python callback and :meth:`Plant.stepper`'s loop."""
+        if d is not self._d:
+            self._bind(d)
+        if self._native is None:
+            return self.passive, None, self._python_steps
+        return self._native["callback"], None, self._native_steps
+
+    def _native_steps(self, m: mujoco.MjModel, d: mujoco.MjData, n: int) -> None:
+        clock = self._clock
+        calls = clock[plant_jit.C_CALLS]
+        mujoco.mj_step(m, d, nstep=n)
+        self._native["settle"](self._tab)
+        if clock[plant_jit.C_CALLS] - calls < n:
+            raise RuntimeError("the native passive callback did not run in every physics step "
+                               "(mjData.userdata was reset)")
 
     def _passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """mjcb_passive, compiled: tyre and PUHS forces to ``d.qfrc_passive``, brake torques to ``d.ctrl``."""

@@ -21,12 +21,14 @@ this file, not of the kernel's), the Python path runs and one line on stderr say
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
 import sys
 import time
 import types
 
+import mujoco
 import numpy as np
 
 from aeotts_mj.core.errors import UserError
@@ -223,15 +225,21 @@ def passive_table(tab):
 
 
 (T_QPOS, T_NQ, T_QVEL, T_NV, T_QACC, T_XPOS, T_NBODY, T_QFRC, T_CTRL, T_NU, T_ACT, T_WF, T_WI, T_ST, T_ROADS,
- T_NROAD, T_SLOPES, T_PI, T_PF, T_OUT, T_ACC) = range(21)
-T_N = 21
+ T_NROAD, T_SLOPES, T_PI, T_PF, T_OUT, T_ACC, T_TIME, T_CLOCK) = range(23)
+T_N = 23
+# the native callback's clock: the MuJoCo time of its last call (NaN: none yet) and its calls
+C_STAMP, C_CALLS = range(2)
+C_N = 2
 
 
-def table(qpos, qvel, qacc, xpos, qfrc, ctrl, act, wf, wi, st, roads, slopes, pi, pf, out, acc) -> np.ndarray:
+def table(qpos, qvel, qacc, xpos, qfrc, ctrl, act, wf, wi, st, roads, slopes, pi, pf, out, acc,
+          time_addr: int = 0, clock: np.ndarray | None = None) -> np.ndarray:
     """The address table of :func:`passive_table` for these arrays (C-contiguous float64
-    or int64, kept alive by the caller as long as the table is used)."""
+    or int64, kept alive by the caller as long as the table is used); for
+    :func:`native_step` also the address of ``mjData.time`` and a float64 ``clock`` of
+    length :data:`C_N` (both 0 when absent)."""
     arrays = (qpos, qvel, qacc, xpos, qfrc, ctrl, act, wf, wi, st, roads, slopes, pi, pf, out, acc)
-    for a in arrays:
+    for a in arrays + (() if clock is None else (clock,)):
         if not (a.flags.c_contiguous and a.dtype in (np.float64, np.int64)):
             raise ValueError("passive_table needs C-contiguous float64/int64 arrays")
     tab = np.zeros(T_N, dtype=np.int64)
@@ -239,7 +247,42 @@ def table(qpos, qvel, qacc, xpos, qfrc, ctrl, act, wf, wi, st, roads, slopes, pi
     tab[[T_QPOS, T_QVEL, T_QACC, T_XPOS, T_QFRC, T_CTRL, T_ACT, T_WF, T_WI, T_ST, T_ROADS, T_SLOPES, T_PI, T_PF,
          T_OUT, T_ACC]] = [addr(a) for a in arrays]
     tab[T_NQ], tab[T_NV], tab[T_NBODY], tab[T_NU], tab[T_NROAD] = len(qpos), len(qvel), len(xpos), len(ctrl), roads.shape[1]
+    if clock is not None:
+        if len(clock) != C_N or clock.dtype != np.float64 or not time_addr:
+            raise ValueError("native_step needs the address of mjData.time and a float64 clock of length C_N")
+        tab[T_TIME], tab[T_CLOCK] = time_addr, addr(clock)
     return tab
+
+
+def native_step(tab):
+    """One call of the native passive callback on the arrays of ``tab`` (compiled only).
+
+    The bristle commit of :meth:`plant.Plant.commit` happens here, when the callback
+    first sees a new ``mjData.time``: MuJoCo calls the passive callback once per
+    ``mj_step`` (Euler: one ``mj_forward``) and again, at the same time, in a readout's
+    ``mj_forward``, so "a new time" is exactly "a step was taken since the last call",
+    and ``mj_step(m, d, nstep=N)`` needs no Python between its steps. The first call
+    (stamp NaN) commits nothing, as no step preceded it. Then :func:`passive_table`.
+    """
+    clock = numba.carray(_ptr(tab[T_CLOCK]), (C_N,), np.float64)
+    t = numba.carray(_ptr(tab[T_TIME]), (1,), np.float64)[0]
+    stamp = clock[C_STAMP]
+    if t != stamp and stamp == stamp:
+        commit_arrays(numba.carray(_ptr(tab[T_ST]), (3, S_N), np.float64))
+    clock[C_STAMP] = t
+    clock[C_CALLS] += 1.0
+    passive_table(tab)
+
+
+def settle(tab):
+    """After ``mj_step(m, d, nstep=N)``: commit the bristles of the last step (its
+    callback ran before it) unless a call at the current time already did (compiled only)."""
+    clock = numba.carray(_ptr(tab[T_CLOCK]), (C_N,), np.float64)
+    t = numba.carray(_ptr(tab[T_TIME]), (1,), np.float64)[0]
+    stamp = clock[C_STAMP]
+    if t != stamp and stamp == stamp:
+        commit_arrays(numba.carray(_ptr(tab[T_ST]), (3, S_N), np.float64))
+        clock[C_STAMP] = t
 
 
 def commit_arrays(st):
@@ -328,6 +371,8 @@ def kernel():
             env["_ptr"] = _pointer_intrinsic()
             env["numba"] = numba._load()
             fns = (_compile(passive_table, env), _compile(commit_arrays, env), env["passive_arrays"])
+            env["passive_table"], env["commit_arrays"] = fns[0], fns[1]
+            env["native_step"], env["settle"] = _compile(native_step, env), _compile(settle, env)
             _self_check(fns[0])
             fns[1](np.zeros((3, S_N)))
         except Exception as exc:          # ImportError, numba's errors, the self-check
@@ -339,6 +384,137 @@ def kernel():
         _STATE["law"] = env if fns is not None else None
         _STATE["compile_s"] = time.perf_counter() - t0
     return _STATE["kernel"]
+
+
+# ------------------------------------------------------------- native callback
+NUSERDATA = 2
+"""``mjData.userdata`` slots the native callback reads (the model's ``nuserdata``,
+set by ``model.build``): :data:`U_TABLE`, the address of the plant's :func:`table`,
+and :data:`U_CHECK`, that address xor :data:`USERDATA_CHECK`."""
+U_TABLE, U_CHECK = range(NUSERDATA)
+USERDATA_CHECK = 0x5AE0_775F_1A7E_C0DE
+"""An arbitrary 63-bit pattern. The callback is global to the process, so it may see an
+``mjData`` that is not the plant's (one made by ``mujoco.MjData`` after a reset, or of
+another model): it applies forces only if ``userdata[U_CHECK]`` is
+``userdata[U_TABLE] ^ USERDATA_CHECK`` and the table address is not 0, and otherwise
+returns without touching anything (``mj_resetData`` zeroes ``userdata``)."""
+_PROBE_MJCF = ("<mujoco><size nuserdata='%d'/><worldbody><body><joint name='j' type='slide'/><geom size='.1'/>"
+               "</body></worldbody><actuator><general joint='j' dyntype='integrator'/></actuator></mujoco>")
+"""The model on which :func:`mjdata_offsets` finds the fields: one activation (na = 1),
+so that no zero-length array shares ``userdata``'s address (``act_dot`` precedes it)."""
+_PROBE_TIME = 1234.5678125
+"""A time [s] no other field of a fresh ``mjData`` holds (found by its bit pattern)."""
+_SCAN_CHUNK = 256
+"""Bytes of ``mjData`` read at once while looking for a field: the struct's header of
+sizes and statistics is followed by about 200 pointers (1.6 kB), so a chunk that starts
+before a pointer field ends inside the struct."""
+_SCAN_LIMIT = 1 << 24
+"""Largest byte offset searched (mjData's header is 160 kB with MuJoCo 4.0.1)."""
+
+
+def _find_word(base: int, value: int) -> int:
+    """Byte offset of the first 8-byte word equal to ``value`` from address ``base``."""
+    off = 0
+    while off < _SCAN_LIMIT:
+        words = np.ctypeslib.as_array((ctypes.c_int64 * (_SCAN_CHUNK // 8)).from_address(base + off))
+        hit = np.flatnonzero(words == value)
+        if hit.size:
+            return off + 8 * int(hit[0])
+        off += _SCAN_CHUNK
+    raise RuntimeError("field not found in mjData")
+
+
+def mjdata_offsets() -> tuple[int, int]:
+    """Byte offsets of ``mjData.userdata`` (the pointer) and ``mjData.time`` in this
+    MuJoCo's ``mjData`` struct, found at run time on a probe model and verified on a
+    second ``mjData`` (same offsets, and the words read back as that data's userdata
+    address and time). Raises RuntimeError if not found or not consistent."""
+    if "offsets" not in _STATE:
+        m = mujoco.MjModel.from_xml_string(_PROBE_MJCF % NUSERDATA)
+        found = []
+        for k in range(2):
+            d = mujoco.MjData(m)
+            d.time = _PROBE_TIME * (k + 1)
+            t_bits = int(np.float64(d.time).view(np.int64))
+            found.append((_find_word(d._address, d.userdata.ctypes.data), _find_word(d._address, t_bits), d))
+        (u0, t0, _), (u1, t1, d) = found
+        if (u0, t0) != (u1, t1) or ctypes.c_double.from_address(d._address + t1).value != d.time:
+            raise RuntimeError("mjData's userdata and time fields are not where the probe found them")
+        _STATE["offsets"] = (u0, t0)
+    return _STATE["offsets"]
+
+
+def data_bound(d, offsets: tuple[int, int]) -> bool:
+    """True if ``d`` (an ``mjData``) has :data:`NUSERDATA` userdata slots and its
+    userdata pointer and time are at ``offsets``."""
+    u, t = offsets
+    return (d.userdata.shape == (NUSERDATA,)
+            and ctypes.c_int64.from_address(d._address + u).value == d.userdata.ctypes.data
+            and ctypes.c_double.from_address(d._address + t).value == d.time)
+
+
+def _address_intrinsic():
+    """A numba intrinsic that turns a ``void*`` into its int64 address."""
+    nt = numba_types
+
+    @numba_extending.intrinsic
+    def _addr(typingctx, ptr):
+        def codegen(context, builder, signature, args):
+            return builder.ptrtoint(args[0], context.get_value_type(nt.int64))
+        return nt.int64(nt.voidptr), codegen
+    return _addr
+
+
+def _native_passive(userdata_offset: int):
+    """The mjcb_passive callback for a MuJoCo whose ``mjData.userdata`` pointer is at
+    byte ``userdata_offset``; compiled with ``numba.cfunc`` by :func:`native` (the
+    offset is a closure variable, which numba's cache key includes: another MuJoCo's
+    layout compiles anew instead of loading a stale callback)."""
+    def native_passive(m, d):
+        """``void(const mjModel*, mjData*)``: the plant's table from ``d->userdata``
+        (:data:`NUSERDATA`), then :func:`native_step`."""
+        slot = numba.carray(_ptr(_addr(d) + userdata_offset), (1,), np.int64)[0]
+        if slot == 0:
+            return
+        u = numba.carray(_ptr(slot), (NUSERDATA,), np.int64)
+        tab = u[U_TABLE]
+        if tab == 0 or u[U_CHECK] != (tab ^ USERDATA_CHECK):
+            return
+        native_step(numba.carray(_ptr(tab), (T_N,), np.int64))
+    return native_passive
+
+
+def native():
+    """The native callback: a dict with ``callback`` (the ctypes function pointer that
+    ``mujoco.set_mjcb_passive`` takes), ``settle`` (compiled :func:`settle`) and
+    ``offsets`` (:func:`mjdata_offsets`); None if unavailable (no compiled kernel, or
+    the struct offsets or the compilation failed: one line on stderr said so).
+
+    Compiled or loaded from numba's cache (``cache=True``) on the first call; its cost
+    is added to :func:`compile_seconds`.
+    """
+    if "native" not in _STATE:
+        law = compiled_law()
+        t0 = time.perf_counter()
+        nat = None
+        if law is not None:
+            try:
+                offsets = mjdata_offsets()
+                proto = _native_passive(offsets[0])
+                g = dict(proto.__globals__)
+                g.update(law, _addr=_address_intrinsic())
+                fn = types.FunctionType(proto.__code__, g, proto.__name__, None, proto.__closure__)
+                fn.__qualname__, fn.__module__, fn.__doc__ = proto.__qualname__, proto.__module__, proto.__doc__
+                nt = numba_types
+                cf = numba.cfunc(nt.void(nt.voidptr, nt.voidptr), cache=True)(fn)
+                nat = {"callback": cf.ctypes, "cfunc": cf, "settle": law["settle"], "offsets": offsets}
+            except Exception as exc:          # numba's errors, the offsets
+                reason = f"{type(exc).__name__}: {exc}".splitlines()[0]
+                print(f"aeotts: native passive callback unavailable ({reason}); the compiled kernel runs "
+                      "from a Python callback", file=sys.stderr)
+        _STATE["native"] = nat
+        _STATE["compile_s"] = _STATE.get("compile_s", 0.0) + time.perf_counter() - t0
+    return _STATE["native"]
 
 
 def compiled_law() -> dict | None:
