@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import ctypes
+
 import mujoco
 import pytest
 
@@ -63,3 +65,19 @@ def test_no_model_is_compiled_while_callbacks_are_installed(paper):
         with pytest.raises(callbacks.CallbackConflict, match="sim-a"):
             model.build(paper, profile)
     assert model.build(paper, profile).mj.nv > 0
+
+
+def test_a_c_function_pointer_is_installed_and_removed():
+    """A ctypes function pointer (what plant_jit.native gives MuJoCo) goes through the same
+    owner: installed as that object, removed on exit, and MuJoCo calls it in mj_step."""
+    calls = []
+    proto = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
+    native = proto(lambda m_, d_: calls.append(1))   # a C pointer, here to a ctypes thunk
+    m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><joint type='slide'/>"
+                                       "<geom size='.1'/></body></worldbody></mujoco>")
+    d = mujoco.MjData(m)
+    with callbacks.installed("c", native, None):
+        assert mujoco.get_mjcb_passive() is native and callbacks.current_owner() == "c"
+        mujoco.mj_step(m, d, nstep=3)
+    assert len(calls) == 3                  # once per Euler step
+    assert mujoco.get_mjcb_passive() is None and callbacks.current_owner() is None

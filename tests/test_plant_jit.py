@@ -8,18 +8,20 @@ states, and on a full braking case; the selection switch and the fallback are ch
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import itertools
 import os
 import subprocess
 import sys
 
+import mujoco
 import numpy as np
 import pytest
 
 from aeotts_mj.core.errors import UserError
 from aeotts_mj.core.params import Params
-from aeotts_mj.engines import plant, plant_jit
+from aeotts_mj.engines import callbacks, plant, plant_jit
 from aeotts_mj.laws import lugre
 from aeotts_mj.loop.simulation import Simulation
 
@@ -107,11 +109,26 @@ def test_missing_numba_falls_back_with_one_line():
     assert len(lines) == 1 and "pure-Python" in lines[0] and "numba" in lines[0]
 
 
-def _case(kernel: str, monkeypatch):
+COLUMN_REL = 1e-9
+"""A short case's columns, native against Python plant, per column relative to its largest
+magnitude. Measured: identical bits in every column; 1e-9 is CASE_REL's allowance for libm
+roundings, while a commit of the bristles one step early or late (the native callback's
+own bookkeeping) moves the tyre forces by percent."""
+
+
+def _sim(kernel: str, monkeypatch) -> Simulation:
     monkeypatch.setenv(plant_jit.KERNEL_ENV, kernel)
     s = Simulation(P, "standard", "opt-fuzzy", seed=1)
     assert s.plant.kernel == kernel
-    return s.run().metrics()
+    return s
+
+
+def _case(kernel: str, monkeypatch):
+    s = _sim(kernel, monkeypatch)
+    metrics = s.run().metrics()
+    if kernel == "compiled" and plant_jit.native() is not None:
+        assert s.plant._native is not None      # the C callback stepped this case
+    return metrics
 
 
 @pytest.mark.slow
@@ -120,3 +137,83 @@ def test_compiled_and_python_plants_give_the_same_braking_case(law, monkeypatch)
     got = _case("compiled", monkeypatch)
     for key in ("peak_nlg_force_N", "rms_nlg_force_N", "braking_distance_m", "stop_time_s"):
         assert got[key] == pytest.approx(ref[key], rel=CASE_REL), key
+
+
+@pytest.fixture(scope="module")
+def native():
+    nat = plant_jit.native()
+    if nat is None:
+        pytest.skip("the native callback is unavailable here (one line on stderr said why)")
+    return nat
+
+
+def _assert_same_columns(got, ref):
+    assert set(got.columns) == set(ref.columns)
+    for key, x in ref.columns.items():
+        x, y = np.asarray(x, dtype=float), np.asarray(got.columns[key], dtype=float)
+        scale = float(np.max(np.abs(x))) if x.size else 0.0
+        np.testing.assert_allclose(y, x, rtol=0.0, atol=COLUMN_REL * scale, err_msg=key)
+
+
+def test_native_callback_matches_python_on_a_short_case(native, monkeypatch):
+    """1 s of the standard opt-fuzzy case (brake onset inside it): every column of the
+    native plant (one mj_step(nstep=N) a period, the bristle commit in the C callback)
+    against the pure-Python plant (N × mj_step + commit)."""
+    duration = 1.0
+    ref = _sim("python", monkeypatch).run(duration)
+    s = _sim("compiled", monkeypatch)
+    got = s.run(duration)
+    assert s.plant._native is not None
+    _assert_same_columns(got, ref)
+    # the C function ran once per physics step, once per period's readout and once at the
+    # start (MuJoCo calls mjcb_passive once per mj_forward, and Euler's mj_step is one)
+    periods = len(got.columns["time_s"]) - 1
+    assert s.plant._clock[plant_jit.C_CALLS] == got.meta["physics_steps"] + periods + 1
+
+
+def test_compiled_kernel_from_a_python_callback_when_native_is_unavailable(native, monkeypatch):
+    """The fallback between the two: the compiled kernel called from a Python callable and
+    the Python loop of steps and commits gives the same columns."""
+    ref = _sim("python", monkeypatch).run(0.3)
+    monkeypatch.setitem(plant_jit._STATE, "native", None)
+    s = _sim("compiled", monkeypatch)
+    assert s.plant._native is None
+    _assert_same_columns(s.run(0.3), ref)
+
+
+def test_mjdata_offsets_locate_the_simulation_data_fields(native):
+    """The offsets found on the probe model, checked on a simulation's own MjData: the word
+    at the userdata offset is that array's address, the double at the time offset follows
+    mj_step's clock."""
+    s = Simulation(P, "standard", "none", seed=1)
+    u, t = plant_jit.mjdata_offsets()
+    assert ctypes.c_int64.from_address(s.d._address + u).value == s.d.userdata.ctypes.data
+    mujoco.mj_step(s.m, s.d, nstep=3)
+    assert ctypes.c_double.from_address(s.d._address + t).value == s.d.time > 0.0
+
+
+def test_native_callback_leaves_other_data_alone(native):
+    """The callback is process-global: on an MjData whose userdata does not hold a plant's
+    table (zero, or no userdata at all), it must change nothing. Compared with the same
+    steps taken with no callback installed."""
+    s = Simulation(P, "standard", "none", seed=1)
+    other = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><joint type='slide'/><geom size='.1'/>"
+                                           "</body></worldbody></mujoco>")
+    for m in (s.m, other):
+        a, b = mujoco.MjData(m), mujoco.MjData(m)
+        with callbacks.installed("test", native["callback"], None):
+            mujoco.mj_step(m, a, nstep=5)
+        mujoco.mj_step(m, b, nstep=5)
+        np.testing.assert_array_equal(a.qpos, b.qpos)
+        np.testing.assert_array_equal(a.qfrc_passive, b.qfrc_passive)
+
+
+def test_a_reset_userdata_is_a_failed_step_not_missing_forces(native):
+    """mj_resetData zeroes userdata: the callback then does nothing, and the stepper says so."""
+    s = Simulation(P, "standard", "none", seed=1)
+    passive, control, step = s.plant.stepper(s.d)
+    with callbacks.installed("test", passive, control):
+        step(s.m, s.d, 2)                       # bound: runs
+        s.d.userdata[:] = 0.0
+        with pytest.raises(RuntimeError, match="userdata"):
+            step(s.m, s.d, 2)

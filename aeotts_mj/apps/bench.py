@@ -7,7 +7,8 @@ meaningful on a noisy machine:
   ``plant_jit.choice``: ``$AEOTTS_KERNEL``, compiled by default) and ``compile_s``, the
   wall time of its first use in this process (numba's import, the compilation or the
   load of the cached machine code, the self-check; 0 for ``python``), measured before
-  and kept out of every loop figure;
+  and kept out of every loop figure; ``native_callback``: whether MuJoCo called the
+  compiled force laws as a C function (``plant.Plant.native``) in the closed loops;
 * ``bare_step_us``: ``mj_step`` of the compiled model with no Python in the loop
   (``mujoco.mj_step(m, d, nstep=N)``, callbacks removed): the limit.
 * per controller, the standard case end to end (the fastest of :data:`LOOP_REPEAT` identical
@@ -211,6 +212,7 @@ def run(params: Params | None = None, include_reproduce: bool = True, log=None) 
         out["closed_loop"][k] = res
         if k == "opt-fuzzy":
             keep = (s, r)
+    out["native_callback"] = bool(keep[0].plant.native)
     log("bench: components")
     out["components"] = components(*keep)
     log("bench: analytic model")

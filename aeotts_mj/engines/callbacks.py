@@ -5,6 +5,10 @@ process (docs/stack.md). :func:`installed` is the only code that touches them: i
 a simulation's pair, refuses to nest (two simulations stepping at once in one
 process would silently use each other's forces), and always restores the previous
 (empty) callbacks on exit, also when the body raised.
+
+A callback is a Python callable or a C function pointer (a ``ctypes`` function object,
+such as a numba ``cfunc``'s ``.ctypes``: ``plant_jit.native``), which MuJoCo then calls
+with no Python frame; the caller keeps that object alive while it is installed.
 """
 
 from __future__ import annotations
@@ -22,7 +26,8 @@ __all__ = [
 ]
 
 Callback = Callable[[mujoco.MjModel, mujoco.MjData], None]
-"""The signature of a MuJoCo callback: ``callback(model, data)``, returning nothing."""
+"""The signature of a MuJoCo callback: ``callback(model, data)``, returning nothing (or
+a ctypes function pointer ``void(const mjModel*, mjData*)``)."""
 
 _lock = threading.Lock()
 _owner: object | None = None
@@ -40,7 +45,7 @@ def installed(owner: object, passive: Callback | None, control: Callback | None)
     ----------
     owner : object
         The simulation the callbacks belong to (for the conflict message).
-    passive, control : callable(model, data) or None
+    passive, control : callable(model, data), ctypes function pointer, or None
         The mjcb_passive and mjcb_control callbacks.
     """
     global _owner

@@ -134,6 +134,9 @@ class Plant:
     """
 
     kernel = "python"
+    native = False
+    """True when MuJoCo calls this plant's passive forces as a C function (``CompiledPlant``
+    bound to a run's data with ``plant_jit.native`` available), with no Python frame a step."""
 
     def __new__(cls, am: AeottsModel, kernel: str | None = None):
         if cls is Plant and plant_jit.choice(kernel) == "compiled":
@@ -648,20 +651,28 @@ class CompiledPlant(Plant):
         ``(C function pointer, None, step)`` where ``step`` is one
         ``mujoco.mj_step(m, d, nstep=n)`` (the callback commits the bristles when it sees
         a new time, ``plant_jit.native_step``; the last step's commit follows the call),
-        which raises RuntimeError if the callback did not run in every step (``d.userdata``
-        reset). Otherwise the compiled kernel from a Python callback and :meth:`Plant.stepper`'s loop."""
+        which raises RuntimeError if the callback did not run in every step: something
+        reset ``d`` (``mj_resetData`` zeroes ``d.userdata``). MuJoCo's own reset after bad
+        accelerations is left to the caller's divergence check (``MujocoPhysics.advance``
+        reports it as the Python path does). Otherwise the compiled kernel from a Python
+        callback and :meth:`Plant.stepper`'s loop."""
         if d is not self._d:
             self._bind(d)
         if self._native is None:
             return self.passive, None, self._python_steps
         return self._native["callback"], None, self._native_steps
 
+    @property
+    def native(self) -> bool:
+        """As :attr:`Plant.native`."""
+        return self._native is not None
+
     def _native_steps(self, m: mujoco.MjModel, d: mujoco.MjData, n: int) -> None:
         clock = self._clock
         calls = clock[plant_jit.C_CALLS]
         mujoco.mj_step(m, d, nstep=n)
         self._native["settle"](self._tab)
-        if clock[plant_jit.C_CALLS] - calls < n:
+        if clock[plant_jit.C_CALLS] - calls < n and not d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
             raise RuntimeError("the native passive callback did not run in every physics step "
                                "(mjData.userdata was reset)")
 
