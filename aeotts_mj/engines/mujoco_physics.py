@@ -1,7 +1,9 @@
 """The MuJoCo engine as a :class:`.physics.Physics`: the MJCF model, its plant and its callbacks.
 
 A control period is ``sim.control_substeps`` MuJoCo steps, each followed by
-``plant.commit()`` (the tyres' bristle states); then the state is checked (MuJoCo's
+``plant.commit()`` (the tyres' bristle states), as the plant's ``stepper`` takes them
+(the compiled plant's C callback: one ``mj_step(m, d, nstep=N)``, the commits inside
+it, no Python between the steps); then the state is checked (MuJoCo's
 bad-acceleration warning, a NaN, a wheel off the runway heightfield) and one
 ``mj_forward`` puts the plant's forces at the state reached, so that the recorded forces
 and positions belong to the same instant (the callbacks are pure: this changes nothing
@@ -49,6 +51,7 @@ class MujocoPhysics:
         self.period = sp.timestep * sp.control_substeps
         h = am.handles
         self._i_tx, self._i_ax = h.dof["tug_x"], h.dof["aircraft_x"]
+        self._badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]   # a live view of the counter
         self._ten = [mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_TENDON, n) for n in model_mod.TENDONS]
         # the recorder's column names, formatted once
         self._qpos_keys = [(f"qpos_{j}", h.qpos[j]) for j in model_mod.JOINTS]
@@ -72,12 +75,12 @@ class MujocoPhysics:
         """``sim.control_substeps`` MuJoCo steps; ``""`` or why they failed."""
         m, d, pl = self.m, self.d, self.plant
         try:
-            self._steps(m, d, self.N)
+            total = self._steps(m, d, self.N)   # the sum of qpos and qvel
         except Exception as exc:  # an exception inside a callback propagates out of mj_step
             return f"{type(exc).__name__}: {exc}"
-        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        bad = self._badqacc.number
         # a NaN or inf anywhere in the state makes the sum non-finite
-        if bad or not math.isfinite(d.qpos.sum().item() + d.qvel.sum().item()):
+        if bad or not math.isfinite(total):
             return "MuJoCo reported bad accelerations (divergence)" if bad else "NaN in the state"
         if pl.off_runway:
             return "a wheel left the runway heightfield (runway too short for this run)"

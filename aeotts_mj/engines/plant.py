@@ -503,14 +503,17 @@ class Plant:
 
         ``passive`` and ``control`` go to :func:`callbacks.installed`; with them
         installed, ``step(m, d, n)`` takes ``n`` physics steps, each followed by the
-        bristle commit (here: ``mj_step`` then :meth:`commit`, ``n`` times).
+        bristle commit (here: ``mj_step`` then :meth:`commit`, ``n`` times), and returns
+        the sum of ``d.qpos`` and ``d.qvel`` [mixed units] after them: not finite if
+        any entry is not (the caller's divergence check).
         """
         return self.passive, self.control, self._python_steps
 
-    def _python_steps(self, m: mujoco.MjModel, d: mujoco.MjData, n: int) -> None:
+    def _python_steps(self, m: mujoco.MjModel, d: mujoco.MjData, n: int) -> float:
         for _ in range(n):
             mujoco.mj_step(m, d)
             self.commit()
+        return d.qpos.sum().item() + d.qvel.sum().item()
 
     def set_inputs(self, caps, scales, servo_slips=(-1.0, -1.0, -1.0)) -> None:
         """Inputs held over the next control period, per wheel (tug front, tug rear, main).
@@ -667,14 +670,15 @@ class CompiledPlant(Plant):
         """As :attr:`Plant.native`."""
         return self._native is not None
 
-    def _native_steps(self, m: mujoco.MjModel, d: mujoco.MjData, n: int) -> None:
+    def _native_steps(self, m: mujoco.MjModel, d: mujoco.MjData, n: int) -> float:
         clock = self._clock
         calls = clock[plant_jit.C_CALLS]
         mujoco.mj_step(m, d, nstep=n)
-        self._native["settle"](self._tab)
+        total = self._native["settle"](self._tab)
         if clock[plant_jit.C_CALLS] - calls < n and not d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
             raise RuntimeError("the native passive callback did not run in every physics step "
                                "(mjData.userdata was reset)")
+        return total
 
     def _passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """mjcb_passive, compiled: tyre and PUHS forces to ``d.qfrc_passive``, brake torques to ``d.ctrl``."""

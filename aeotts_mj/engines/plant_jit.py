@@ -276,13 +276,21 @@ def native_step(tab):
 
 def settle(tab):
     """After ``mj_step(m, d, nstep=N)``: commit the bristles of the last step (its
-    callback ran before it) unless a call at the current time already did (compiled only)."""
+    callback ran before it) unless a call at the current time already did; returns the
+    sum of ``qpos`` and ``qvel`` (not finite if any entry is not: the divergence check's
+    probe, without two numpy calls; compiled only)."""
     clock = numba.carray(_ptr(tab[T_CLOCK]), (C_N,), np.float64)
     t = numba.carray(_ptr(tab[T_TIME]), (1,), np.float64)[0]
     stamp = clock[C_STAMP]
     if t != stamp and stamp == stamp:
         commit_arrays(numba.carray(_ptr(tab[T_ST]), (3, S_N), np.float64))
         clock[C_STAMP] = t
+    total = 0.0
+    for x in numba.carray(_ptr(tab[T_QPOS]), (tab[T_NQ],), np.float64):
+        total += x
+    for x in numba.carray(_ptr(tab[T_QVEL]), (tab[T_NV],), np.float64):
+        total += x
+    return total
 
 
 def commit_arrays(st):
