@@ -50,7 +50,10 @@ the callbacks themselves are pure functions of the MuJoCo state, so an extra
 
 :class:`Plant` is the pure-Python reference; ``Plant(am)`` gives a :class:`CompiledPlant`
 (the same equations compiled with numba, ``plant_jit.py``) unless ``AEOTTS_KERNEL=python``
-or numba is unavailable (then one line on stderr says so).
+or numba is unavailable (then one line on stderr says so). A run installs and steps what
+:meth:`Plant.stepper` gives: for the compiled plant, a C function MuJoCo calls with no
+Python frame (``plant_jit.native``), which makes the commit itself when it first sees a
+new ``mjData.time``, so that one ``mj_step(m, d, nstep=N)`` takes a control period.
 """
 
 from __future__ import annotations
@@ -567,7 +570,8 @@ class CompiledPlant(Plant):
     """:class:`Plant` with its passive callback, brake torques and bristle commit run by
     numba-compiled code (``plant_jit.passive_arrays``, the same equations as
     :meth:`Plant.passive`): one native call per physics step on views of ``MjData``
-    made once. The brake torques are written to ``d.ctrl`` in the passive stage, so
+    made once (and, with :meth:`stepper`, the native C callback of ``plant_jit.native``).
+    The brake torques are written to ``d.ctrl`` in the passive stage, so
     :attr:`control` is None (MuJoCo calls the passive forces before the control
     callback and the actuation, so the torques act exactly when they did)."""
 

@@ -13,6 +13,13 @@ The pure-Python ``plant.Plant.passive`` stays the reference implementation.
 ``tests/test_plant_jit.py`` compares the two on a full braking case (metrics within
 1e-9 relative) and the compiled kernel with the Python one over a grid of inputs.
 
+:func:`native` wraps the same kernel in a C function (``numba.cfunc``) that MuJoCo calls
+as its passive callback with no Python frame: it finds the plant's :func:`table` through
+``mjData.userdata`` (:data:`NUSERDATA`, the struct offset found at run time by
+:func:`mjdata_offsets`) and commits the bristles itself (:func:`native_step`), so a control
+period is one ``mj_step(m, d, nstep=N)``. Without it the compiled kernel runs from a
+Python callback.
+
 Selection (:func:`choice`): ``AEOTTS_KERNEL=python`` or ``compiled`` (default:
 compiled). If numba is missing, fails to compile, or the compiled code disagrees with
 the Python code on the self-check (a stale cache: numba checks only the timestamp of
