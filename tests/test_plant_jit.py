@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
+import gc
 import itertools
 import os
 import subprocess
@@ -217,3 +218,18 @@ def test_a_reset_userdata_is_a_failed_step_not_missing_forces(native):
         s.d.userdata[:] = 0.0
         with pytest.raises(RuntimeError, match="userdata"):
             step(s.m, s.d, 2)
+
+
+def test_a_plant_that_lets_its_data_go_clears_the_address(native):
+    """The table lives in the plant: rebinding to another MjData, or the plant's end, zeroes
+    the userdata it had written, so that the callback never follows a dead address."""
+    s = Simulation(P, "standard", "none", seed=1)
+    pl, d = s.plant, s.d
+    pl.stepper(d)
+    assert pl.native and d.userdata.view(np.int64)[plant_jit.U_TABLE] == pl._tab.ctypes.data
+    pl.stepper(mujoco.MjData(s.m))                 # bound elsewhere
+    assert not d.userdata.any()
+    d2 = pl._d
+    del s, pl
+    gc.collect()
+    assert not d2.userdata.any()

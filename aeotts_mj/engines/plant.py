@@ -639,6 +639,7 @@ class CompiledPlant(Plant):
         MjData); with the native callback available and ``d`` laid out as it expects,
         the table's address goes to ``d.userdata`` (``plant_jit.NUSERDATA``)."""
         J = plant_jit
+        self._unbind()
         views = (d.qpos, d.qvel, d.qacc, d.xpos, d.qfrc_passive, d.ctrl)
         nat = J.native()
         native_ok = nat is not None and J.data_bound(d, nat["offsets"])
@@ -652,6 +653,16 @@ class CompiledPlant(Plant):
             u = d.userdata.view(np.int64)
             addr = int(self._tab.ctypes.data)
             u[J.U_TABLE], u[J.U_CHECK] = addr, addr ^ J.USERDATA_CHECK
+
+    def _unbind(self) -> None:
+        """Take the table's address out of the bound data's userdata: the table dies with
+        this plant or its next binding, and the callback must not follow a stale address."""
+        if getattr(self, "_native", None) is not None:
+            self._d.userdata[:] = 0.0
+            self._native = None
+
+    def __del__(self):
+        self._unbind()
 
     def stepper(self, d: mujoco.MjData) -> tuple:
         """As :meth:`Plant.stepper`. With the native callback (``plant_jit.native``):
