@@ -270,6 +270,11 @@ def native_step(tab):
     ``mj_forward``, so "a new time" is exactly "a step was taken since the last call",
     and ``mj_step(m, d, nstep=N)`` needs no Python between its steps. The first call
     (stamp NaN) commits nothing, as no step preceded it. Then :func:`passive_table`.
+
+    Parameters
+    ----------
+    tab : int64 array
+        The plant's :func:`table`, with ``T_TIME`` and ``T_CLOCK``.
     """
     clock = numba.carray(_ptr(tab[T_CLOCK]), (C_N,), np.float64)
     t = numba.carray(_ptr(tab[T_TIME]), (1,), np.float64)[0]
@@ -285,7 +290,13 @@ def settle(tab):
     """After ``mj_step(m, d, nstep=N)``: commit the bristles of the last step (its
     callback ran before it) unless a call at the current time already did; returns the
     sum of ``qpos`` and ``qvel`` (not finite if any entry is not: the divergence check's
-    probe, without two numpy calls; compiled only)."""
+    probe, without two numpy calls; compiled only).
+
+    Parameters
+    ----------
+    tab : int64 array
+        The plant's :func:`table`, with ``T_TIME`` and ``T_CLOCK``.
+    """
     clock = numba.carray(_ptr(tab[T_CLOCK]), (C_N,), np.float64)
     t = numba.carray(_ptr(tab[T_TIME]), (1,), np.float64)[0]
     stamp = clock[C_STAMP]
@@ -460,8 +471,16 @@ def mjdata_offsets() -> tuple[int, int]:
 
 
 def data_bound(d, offsets: tuple[int, int]) -> bool:
-    """True if ``d`` (an ``mjData``) has :data:`NUSERDATA` userdata slots and its
-    userdata pointer and time are at ``offsets``."""
+    """True if ``d`` has :data:`NUSERDATA` userdata slots and its userdata pointer and
+    time are at ``offsets``.
+
+    Parameters
+    ----------
+    d : mujoco.MjData
+        The data a plant binds to.
+    offsets : (int, int)
+        Byte offsets of ``userdata`` and ``time`` (:func:`mjdata_offsets`).
+    """
     u, t = offsets
     return (d.userdata.shape == (NUSERDATA,)
             and ctypes.c_int64.from_address(d._address + u).value == d.userdata.ctypes.data
