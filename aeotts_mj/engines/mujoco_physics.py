@@ -1,7 +1,9 @@
 """The MuJoCo engine as a :class:`.physics.Physics`: the MJCF model, its plant and its callbacks.
 
 A control period is ``sim.control_substeps`` MuJoCo steps, each followed by
-``plant.commit()`` (the tyres' bristle states); then the state is checked (MuJoCo's
+``plant.commit()`` (the tyres' bristle states), as the plant's ``stepper`` takes them
+(the compiled plant's C callback: one ``mj_step(m, d, nstep=N)``, the commits inside
+it, no Python between the steps); then the state is checked (MuJoCo's
 bad-acceleration warning, a NaN, a wheel off the runway heightfield) and one
 ``mj_forward`` puts the plant's forces at the state reached, so that the recorded forces
 and positions belong to the same instant (the callbacks are pure: this changes nothing
@@ -51,6 +53,7 @@ class MujocoPhysics:
         self.period = sp.timestep * sp.control_substeps
         h = am.handles
         self._i_tx, self._i_ax = h.dof["tug_x"], h.dof["aircraft_x"]
+        self._badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]   # a live view of the counter
         self._ten = [mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_TENDON, n) for n in model_mod.TENDONS]
         self._wheel_bodies = tuple(cfg["body"] for cfg in plant.wheel_cfg)
         # the recorder's column names, formatted once
@@ -62,7 +65,8 @@ class MujocoPhysics:
     @contextlib.contextmanager
     def stepping(self) -> Iterator[None]:
         """The plant's callbacks installed; on entry the plant's forces at the initial state."""
-        with callbacks.installed(self.owner, self.plant.passive, self.plant.control):
+        passive, control, self._steps = self.plant.stepper(self.d)
+        with callbacks.installed(self.owner, passive, control):
             mujoco.mj_forward(self.m, self.d)   # the plant's forces at the initial state, for row 0
             yield
 
@@ -87,14 +91,12 @@ class MujocoPhysics:
         """``sim.control_substeps`` MuJoCo steps; ``""`` or why they failed."""
         m, d, pl = self.m, self.d, self.plant
         try:
-            for _ in range(self.N):
-                mujoco.mj_step(m, d)
-                pl.commit()
+            total = self._steps(m, d, self.N)   # the sum of qpos and qvel
         except Exception as exc:  # an exception inside a callback propagates out of mj_step
             return f"{type(exc).__name__}: {exc}"
-        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        bad = self._badqacc.number
         # a NaN or inf anywhere in the state makes the sum non-finite
-        if bad or not math.isfinite(d.qpos.sum().item() + d.qvel.sum().item()):
+        if bad or not math.isfinite(total):
             return "MuJoCo reported bad accelerations (divergence)" if bad else "NaN in the state"
         if pl.off_runway:
             return "a wheel left the runway heightfield (runway too short for this run)"

@@ -50,7 +50,10 @@ the callbacks themselves are pure functions of the MuJoCo state, so an extra
 
 :class:`Plant` is the pure-Python reference; ``Plant(am)`` gives a :class:`CompiledPlant`
 (the same equations compiled with numba, ``plant_jit.py``) unless ``AEOTTS_KERNEL=python``
-or numba is unavailable (then one line on stderr says so).
+or numba is unavailable (then one line on stderr says so). A run installs and steps what
+:meth:`Plant.stepper` gives: for the compiled plant, a C function MuJoCo calls with no
+Python frame (``plant_jit.native``), which makes the commit itself when it first sees a
+new ``mjData.time``, so that one ``mj_step(m, d, nstep=N)`` takes a control period.
 """
 
 from __future__ import annotations
@@ -169,6 +172,9 @@ class Plant:
     """
 
     kernel = "python"
+    native = False
+    """True when MuJoCo calls this plant's passive forces as a C function (``CompiledPlant``
+    bound to a run's data with ``plant_jit.native`` available), with no Python frame a step."""
 
     def __new__(cls, am: AeottsModel, kernel: str | None = None):
         if cls is Plant and plant_jit.choice(kernel) == "compiled":
@@ -553,6 +559,23 @@ class Plant:
         for w in self.wheels:
             w.z = w.z_next
 
+    def stepper(self, d: mujoco.MjData) -> tuple:
+        """What a run on ``d`` installs and calls: ``(passive, control, step)``.
+
+        ``passive`` and ``control`` go to :func:`callbacks.installed`; with them
+        installed, ``step(m, d, n)`` takes ``n`` physics steps, each followed by the
+        bristle commit (here: ``mj_step`` then :meth:`commit`, ``n`` times), and returns
+        the sum of ``d.qpos`` and ``d.qvel`` [mixed units] after them: not finite if
+        any entry is not (the caller's divergence check).
+        """
+        return self.passive, self.control, self._python_steps
+
+    def _python_steps(self, m: mujoco.MjModel, d: mujoco.MjData, n: int) -> float:
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+            self.commit()
+        return d.qpos.sum().item() + d.qvel.sum().item()
+
     def set_inputs(self, caps, scales, servo_slips=(-1.0, -1.0, -1.0)) -> None:
         """Inputs held over the next control period, per wheel (tug front, tug rear, main).
 
@@ -612,7 +635,8 @@ class CompiledPlant(Plant):
     """:class:`Plant` with its passive callback, brake torques and bristle commit run by
     numba-compiled code (``plant_jit.passive_arrays``, the same equations as
     :meth:`Plant.passive`): one native call per physics step on views of ``MjData``
-    made once. The brake torques are written to ``d.ctrl`` in the passive stage, so
+    made once (and, with :meth:`stepper`, the native C callback of ``plant_jit.native``).
+    The brake torques are written to ``d.ctrl`` in the passive stage, so
     :attr:`control` is None (MuJoCo calls the passive forces before the control
     callback and the actuation, so the torques act exactly when they did).
 
@@ -633,6 +657,7 @@ class CompiledPlant(Plant):
         self._out = np.zeros(J.O_N)
         super().__init__(am)
         self._fn_passive, self._fn_commit, _ = J.kernel()
+        J.native()   # now: its probe compiles a model, which must not happen with callbacks installed
         st = np.zeros((len(self.wheels), J.S_N))
         for n, w in enumerate(self.wheels):
             for name, col in _STATE_COLUMNS.items():
@@ -659,6 +684,8 @@ class CompiledPlant(Plant):
         self._d = None
         self._views = None
         self._tab = None
+        self._clock = None
+        self._native = None
         self.passive = self._passive
         self.control = None
 
@@ -681,11 +708,65 @@ class CompiledPlant(Plant):
         self._out[plant_jit.O_OFF] = 1.0 if value else 0.0
 
     def _bind(self, d: mujoco.MjData) -> None:
-        """Views of ``d``'s arrays and the address table of the compiled call (once per MjData)."""
+        """Views of ``d``'s arrays and the address table of the compiled call (once per
+        MjData); with the native callback available and ``d`` laid out as it expects,
+        the table's address goes to ``d.userdata`` (``plant_jit.NUSERDATA``)."""
+        J = plant_jit
+        self._unbind()
         views = (d.qpos, d.qvel, d.qacc, d.xpos, d.qfrc_passive, d.ctrl)
-        self._tab = plant_jit.table(*views, self._act, self._wf, self._wi, self._st, self._roads, self._slopes,
-                                    self._pi, self._pf, self._out, self._acc)
-        self._views, self._d = views, d
+        nat = J.native()
+        native_ok = nat is not None and J.data_bound(d, nat["offsets"])
+        self._clock = np.array([math.nan, 0.0])
+        self._tab = J.table(*views, self._act, self._wf, self._wi, self._st, self._roads, self._slopes,
+                            self._pi, self._pf, self._out, self._acc,
+                            time_addr=d._address + nat["offsets"][1] if native_ok else 0,
+                            clock=self._clock if native_ok else None)
+        self._views, self._d, self._native = views, d, nat if native_ok else None
+        if native_ok:
+            u = d.userdata.view(np.int64)
+            addr = int(self._tab.ctypes.data)
+            u[J.U_TABLE], u[J.U_CHECK] = addr, addr ^ J.USERDATA_CHECK
+
+    def _unbind(self) -> None:
+        """Take the table's address out of the bound data's userdata: the table dies with
+        this plant or its next binding, and the callback must not follow a stale address."""
+        if getattr(self, "_native", None) is not None:
+            self._d.userdata[:] = 0.0
+            self._native = None
+
+    def __del__(self):
+        self._unbind()
+
+    def stepper(self, d: mujoco.MjData) -> tuple:
+        """As :meth:`Plant.stepper`. With the native callback (``plant_jit.native``):
+        ``(C function pointer, None, step)`` where ``step`` is one
+        ``mujoco.mj_step(m, d, nstep=n)`` (the callback commits the bristles when it sees
+        a new time, ``plant_jit.native_step``; the last step's commit follows the call),
+        which raises RuntimeError if the callback did not run in every step: something
+        reset ``d`` (``mj_resetData`` zeroes ``d.userdata``). MuJoCo's own reset after bad
+        accelerations is left to the caller's divergence check (``MujocoPhysics.advance``
+        reports it as the Python path does). Otherwise the compiled kernel from a Python
+        callback and :meth:`Plant.stepper`'s loop."""
+        if d is not self._d:
+            self._bind(d)
+        if self._native is None:
+            return self.passive, None, self._python_steps
+        return self._native["callback"], None, self._native_steps
+
+    @property
+    def native(self) -> bool:
+        """As :attr:`Plant.native`."""
+        return self._native is not None
+
+    def _native_steps(self, m: mujoco.MjModel, d: mujoco.MjData, n: int) -> float:
+        clock = self._clock
+        calls = clock[plant_jit.C_CALLS]
+        mujoco.mj_step(m, d, nstep=n)
+        total = self._native["settle"](self._tab)
+        if clock[plant_jit.C_CALLS] - calls < n and not d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+            raise RuntimeError("the native passive callback did not run in every physics step "
+                               "(mjData.userdata was reset)")
+        return total
 
     def _passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """mjcb_passive, compiled: tyre and PUHS forces to ``d.qfrc_passive``, brake torques to ``d.ctrl``."""
