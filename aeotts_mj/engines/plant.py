@@ -567,6 +567,11 @@ class Plant:
         bristle commit (here: ``mj_step`` then :meth:`commit`, ``n`` times), and returns
         the sum of ``d.qpos`` and ``d.qvel`` [mixed units] after them: not finite if
         any entry is not (the caller's divergence check).
+
+        Parameters
+        ----------
+        d : mujoco.MjData
+            The run's data (the plant's own).
         """
         return self.passive, self.control, self._python_steps
 
@@ -746,7 +751,12 @@ class CompiledPlant(Plant):
         reset ``d`` (``mj_resetData`` zeroes ``d.userdata``). MuJoCo's own reset after bad
         accelerations is left to the caller's divergence check (``MujocoPhysics.advance``
         reports it as the Python path does). Otherwise the compiled kernel from a Python
-        callback and :meth:`Plant.stepper`'s loop."""
+        callback and :meth:`Plant.stepper`'s loop.
+        Parameters
+        ----------
+        d : mujoco.MjData
+            The run's data (the plant's own).
+        """
         if d is not self._d:
             self._bind(d)
         if self._native is None:
