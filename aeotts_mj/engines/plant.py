@@ -752,6 +752,7 @@ class CompiledPlant(Plant):
         accelerations is left to the caller's divergence check (``MujocoPhysics.advance``
         reports it as the Python path does). Otherwise the compiled kernel from a Python
         callback and :meth:`Plant.stepper`'s loop.
+
         Parameters
         ----------
         d : mujoco.MjData
