@@ -464,7 +464,8 @@ def cmd_reproduce(args) -> int:
            "claims": summary["claims"], "tables": summary["tables"], "seed_spread": summary["seed_spread"],
            "estimator_requirement": summary["estimator_requirement"],
            "class_c_attribution": summary["class_c_attribution"],
-           "brake_lag_requirement": summary["brake_lag_requirement"]}
+           "brake_lag_requirement": summary["brake_lag_requirement"],
+           "oracle_dependence": summary["oracle_dependence"]}
     if users:
         obj["user_controllers"] = summary["user_controllers"]
         obj["ranking"] = summary["ranking"]

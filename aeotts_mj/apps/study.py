@@ -11,7 +11,10 @@ paper's-model variants over :data:`SPREAD_SEEDS`, the claims on other runways an
 and the estimator-requirement grid (:func:`requirement_variants`: the wet case's
 estimator error, the worse of its two measures, against the control and estimator rate
 and the sensor-noise level), which measures what it would take to meet the 2.7 % on
-every seed.
+every seed. The section on the oracle (:func:`oracle_dependence`) runs the headline variant
+in all five conditions under both sensing models, the oracle's and the onboard tug's, and
+two attribution rows (known loads, known friction), and says how much of the paper's
+results owes to knowing the loads and μ.
 
 User controllers (``reproduce(..., controllers=[spec, ...])``, ``aeotts reproduce
 --controller FILE.py:CLASS``, :func:`user_controllers`) run in the headline variant on
@@ -53,7 +56,8 @@ from aeotts_mj.apps.batch import CLAIM_PID_FILE, ClaimError, claim_folder, worke
 from aeotts_mj.apps.comparison import compare, compare_markdown
 from aeotts_mj.apps.record import write_recording
 from aeotts_mj.control.interface import controller_factory, controller_file_label, load_controller
-from aeotts_mj.core.params import CONTROLLERS, PAPER_CONDITIONS, G, ParamError, Params, apply_overrides
+from aeotts_mj.core.params import (CONDITIONS, CONTROLLERS, PAPER_CONDITIONS, G, ParamError, Params, apply_overrides,
+                                   digest)
 from aeotts_mj.core.presets import PAPER_LOAD_SPLIT, TABLE1_LOAD_SPLIT, b737_800
 from aeotts_mj.core.result import jsonable
 from aeotts_mj.loop.period import run_keeping_partial
@@ -69,7 +73,10 @@ __all__ = [
     "brake_lag_variants", "requirement_variants", "tuning_sets", "StudyError", "UserController",
     "absolute_spec", "user_controllers", "user_tasks", "CaseResult", "free_folder", "reproduce",
     "summarise", "RANKING_METRICS", "ranking", "user_seed_spread", "seed_spread",
-    "class_c_attribution", "brake_lag_requirement", "estimator_requirement", "write_outputs",
+    "class_c_attribution", "brake_lag_requirement", "estimator_requirement", "ORACLE_CONDITIONS",
+    "ORACLE_CONTROLLERS", "SENSING_ROWS", "SENSING_MODELS", "ORACLE_ATTRIBUTION", "ATTRIBUTION_CONTROLLER",
+    "ONBOARD_PEAK_RATIO_TARGET", "UNBRAKED_SHARE_TARGET", "ORACLE_METRICS", "oracle_variants", "oracle_reused",
+    "oracle_controllers", "oracle_tasks", "oracle_cases", "oracle_dependence", "write_outputs",
     "report_markdown",
 ]
 
@@ -263,6 +270,100 @@ def brake_lag_variants(params: Params) -> list[tuple[Variant, float]]:
         out.append((Variant(f"{HEADLINE}+brake-lag-{lag * 1e3:g}ms", over,
                             f"{HEADLINE} with a tug brake lag of {lag * 1e3:g} ms"), lag))
     return out
+
+
+ORACLE_CONDITIONS = tuple(CONDITIONS)
+"""Conditions of the section "What the paper's results owe to the oracle": the paper's
+three (:data:`PAPER_CONDITIONS`) and the two whose friction changes along the runway
+(``patch-wet``, ``dry-to-wet``), every condition of ``core.params.CONDITIONS``."""
+ORACLE_CONTROLLERS = ("none",) + METHODS
+"""Controllers of that section: the paper's three methods and the unbraked tug (``none``,
+the reference of issue 18's "at most a third of the unbraked tug's")."""
+SENSING_ROWS = (
+    ("oracle", {"model": "oracle", "known_loads": False, "known_friction": False},
+     "the paper's assumption: the true tyre loads, surface friction and brake onset"),
+    ("onboard", {"model": "onboard", "known_loads": False, "known_friction": False},
+     "only what the tug measures: loads, friction and onset estimated on the tug"),
+    ("onboard+known-loads", {"model": "onboard", "known_loads": True, "known_friction": False},
+     "onboard, but the estimator is given the plant's tyre loads (what axle-load sensing is worth)"),
+    ("onboard+known-friction", {"model": "onboard", "known_loads": False, "known_friction": True},
+     "onboard, but the estimator is given the plant's surface friction (what a known μ is worth)"),
+)
+"""``(label, sensing overrides, what it is)`` of the section on the oracle
+(``SensingParams``, docs/sensing.md). Each sets every field it is about, so that a row
+means the same on any base parameter set (``aeotts reproduce --sensing``)."""
+SENSING_MODELS = ("oracle", "onboard")
+"""The rows of :data:`SENSING_ROWS` run with every controller of :data:`ORACLE_CONTROLLERS`."""
+ORACLE_ATTRIBUTION = ("onboard+known-loads", "onboard+known-friction")
+"""The attribution rows of :data:`SENSING_ROWS`, run with :data:`ATTRIBUTION_CONTROLLER` only."""
+ATTRIBUTION_CONTROLLER = "opt-fuzzy"
+"""The method of the attribution rows: the paper's proposed one, whose targets issue 18 sets."""
+ONBOARD_PEAK_RATIO_TARGET = 1.5
+"""Issue 18: onboard opt-fuzzy's median peak NLG force over seeds 1-5 at most 1.5 × the
+oracle's, in every condition [-]."""
+UNBRAKED_SHARE_TARGET = 1.0 / 3.0
+"""Issue 18: onboard opt-fuzzy's median peak NLG force at most a third of the unbraked
+tug's (``none``) [-]."""
+
+
+def oracle_variants() -> list[tuple[Variant, str]]:
+    """``(variant, sensing label)`` of the section on the oracle: the headline variant under
+    each sensing row of :data:`SENSING_ROWS`. Their tug brake and tyre are the headline's,
+    so their Ziegler-Nichols experiment is the headline's (``tune.experiment_inputs`` does
+    not read ``sensing``): they are not in :func:`tuning_sets`."""
+    head = {v.name: v for v in VARIANTS}[HEADLINE]
+    return [(Variant(f"{HEADLINE}+sensing-{label}", _merged(head.overrides, {"sensing": over}),
+                     f"{HEADLINE}, sensing {label}: {what}"), label) for label, over, what in SENSING_ROWS]
+
+
+def oracle_reused(params: Params) -> str | None:
+    """The sensing label of :func:`oracle_variants` whose parameter set is the headline
+    variant's on ``params`` (``oracle`` for the study's default ``--sensing oracle``): its
+    cases in the paper's conditions are the seed spread's (and the tables' ``none``), not
+    run again. None if no row is the headline (a base with an attribution switch on).
+
+    Parameters
+    ----------
+    params : Params
+        The study's base parameter set.
+    """
+    head = {v.name: v for v in VARIANTS}[HEADLINE]
+    want = digest(apply_overrides(params, head.overrides, origin=f"study variant {HEADLINE}"))
+    for v, label in oracle_variants():
+        if digest(apply_overrides(params, v.overrides, origin=f"study variant {v.name}")) == want:
+            return label
+    return None
+
+
+def oracle_controllers(label: str) -> tuple[str, ...]:
+    """The controllers a sensing row of :data:`SENSING_ROWS` runs."""
+    return ORACLE_CONTROLLERS if label in SENSING_MODELS else (ATTRIBUTION_CONTROLLER,)
+
+
+def _in_spread(condition: str, controller: str, seed: int, table_seed: int) -> bool:
+    """Whether the headline variant's case is already in the seed spread (a method in one of
+    the paper's conditions, any of :data:`SPREAD_SEEDS`) or the tables (``none`` at the
+    tables' seed)."""
+    return condition in PAPER_CONDITIONS and (controller in METHODS or seed == table_seed)
+
+
+def oracle_tasks(params: Params, seed: int) -> list[tuple]:
+    """The cases (:func:`_run_case`'s arguments, metrics only) of the section on the oracle:
+    every row of :func:`oracle_variants` × :data:`ORACLE_CONDITIONS` × its controllers ×
+    :data:`SPREAD_SEEDS`, less those of the row that is the headline (:func:`oracle_reused`)
+    that the seed spread or the tables at ``seed`` already run.
+
+    Parameters
+    ----------
+    params : Params
+        The study's base parameter set.
+    seed : int
+        The tables' seed.
+    """
+    reused = oracle_reused(params)
+    return [(params, v, c, k, sd, None, False, None) for v, label in oracle_variants() for c in ORACLE_CONDITIONS
+            for k in oracle_controllers(label) for sd in SPREAD_SEEDS
+            if not (label == reused and _in_spread(c, k, sd, seed))]
 
 
 def requirement_variants(params: Params) -> list[tuple[Variant, str, float, float]]:
@@ -625,11 +726,14 @@ def _reproduce_into(params: Params, partial: Path, jobs: int, seed: int, record:
     lags = {v.name: lag for v, lag in brake_lag_variants(params)}
     tasks += [(params, v, c, k, sd, None, False, None) for v, _ in brake_lag_variants(params) for c in PAPER_CONDITIONS
               for k in METHODS for sd in SPREAD_SEEDS]
+    onames = {v.name: label for v, label in oracle_variants()}
+    tasks += oracle_tasks(params, seed)
     results: dict[tuple[str, str, str], CaseResult] = {}
     spread: dict[tuple[str, str, str, int], dict] = {}
     requirement: dict[tuple[str, float, float, int], dict] = {}
     attribution: dict[tuple[str, str, int], dict] = {}
     braking: dict[tuple[float, str, str, int], dict] = {}
+    sensing: dict[tuple[str, str, str, int], dict] = {}
     failed: list[dict] = []
     user_labels = tuple(u.label for u in users)
 
@@ -646,6 +750,9 @@ def _reproduce_into(params: Params, partial: Path, jobs: int, seed: int, record:
             return
         if r.variant in lags:
             braking[(lags[r.variant], r.condition, r.controller, int(r.metrics["seed"]))] = r.metrics
+            return
+        if r.variant in onames:
+            sensing[(onames[r.variant], r.condition, r.controller, int(r.metrics["seed"]))] = r.metrics
             return
         if int(r.metrics["seed"]) == seed:
             results[(r.variant, r.condition, r.controller)] = r
@@ -692,6 +799,8 @@ def _reproduce_into(params: Params, partial: Path, jobs: int, seed: int, record:
     summary["estimator_requirement"] = estimator_requirement(requirement, params)
     summary["class_c_attribution"] = class_c_attribution(attribution, spread)
     summary["brake_lag_requirement"] = brake_lag_requirement(braking, spread, params)
+    summary["oracle_dependence"] = oracle_dependence(oracle_cases(sensing, spread, results, params, seed),
+                                                     oracle_reused(params))
     summary["seed"] = seed
     summary["preset_comparison_md"] = compare_markdown(compare())
     write_outputs(partial, results, summary)
@@ -1050,6 +1159,341 @@ def _brake_lag_markdown(bl: dict[str, Any]) -> list[str]:
     return L + [""]
 
 
+ORACLE_METRICS = ("peak_nlg_force_N", "rms_nlg_force_N", "braking_distance_m", "est_peak_force_error_pct",
+                  "est_extrema_error_pct_of_peak", "load_est_rmse_tug_front_N", "load_est_rmse_tug_rear_N",
+                  "mu_est_error_pct", "mu_excited_pct", "onset_detect_delay_s")
+"""The measures of the section on the oracle, per case and as medians over the seeds: peak
+and RMS NLG towing force [N], braking distance [m], the estimator's two measures
+(:data:`ESTIMATOR_MEASURES`) [%], and the onboard estimates' errors (``aeotts run --json``;
+NaN under ``oracle``, which has no estimates of them): the tug axles' load RMSE [N], the
+peak-friction estimate's RMS error [%] and excited share [%], and the onset detection's
+delay [s]."""
+
+
+def _oracle_value(m: dict, key: str) -> float:
+    """One of :data:`ORACLE_METRICS` of a case's metrics ``m`` (NaN when it has none)."""
+    if key.startswith("load_est_rmse_"):
+        return _finite((m.get("load_est_rmse_N") or {}).get(key[len("load_est_rmse_"):-len("_N")]))
+    return _finite(m.get(key))
+
+
+def oracle_cases(sensing: dict[tuple[str, str, str, int], dict], spread: dict[tuple[str, str, str, int], dict],
+                 results: dict, params: Params, seed: int) -> dict[tuple[str, str, str, int], dict]:
+    """Every case of the section on the oracle by ``(sensing label, condition, controller,
+    seed)``: those it ran (``sensing``) and, for the row that is the headline
+    (:func:`oracle_reused`), those of the seed spread (``spread[(variant, condition,
+    controller, seed)]``) and of the tables (``results[(variant, condition, controller)]``,
+    :class:`CaseResult`, ``none`` at ``seed``).
+
+    Parameters
+    ----------
+    sensing : dict
+        The section's own case metrics.
+    spread : dict
+        The seed spread's case metrics.
+    results : dict
+        The tables' cases.
+    params : Params
+        The study's base parameter set.
+    seed : int
+        The tables' seed.
+    """
+    out = dict(sensing)
+    reused = oracle_reused(params)
+    if reused is not None:
+        for c in PAPER_CONDITIONS:
+            for k in ORACLE_CONTROLLERS:
+                for sd in SPREAD_SEEDS:
+                    if _in_spread(c, k, sd, seed):
+                        out[(reused, c, k, sd)] = (spread[(HEADLINE, c, k, sd)] if k in METHODS
+                                                   else results[(HEADLINE, c, k)].metrics)
+    return out
+
+
+def _median(vals: Sequence[float]) -> float:
+    """The median of the finite values of ``vals`` (NaN if there is none)."""
+    ok = [x for x in vals if math.isfinite(x)]
+    return float(np.median(ok)) if ok else math.nan
+
+
+def _ratio(a: float, b: float) -> float:
+    """``a / b``, NaN when either is not finite or ``b`` is not positive."""
+    return a / b if math.isfinite(a) and math.isfinite(b) and b > 0 else math.nan
+
+
+def _oracle_cell(ms: Sequence[dict]) -> dict[str, Any]:
+    """One (condition, controller, sensing row) over the seeds: :data:`ORACLE_METRICS` per
+    seed and their medians (a failed seed is left out of the medians), the worse of the
+    estimator's two measures per seed, its worst seed and whether every seed meets
+    :data:`PAPER_EST_ERROR_PCT`."""
+    bad = [int(m["seed"]) for m in ms if _failed(m)]
+    per = {key: [_oracle_value(m, key) for m in ms] for key in ORACLE_METRICS}
+    med = {key: _median([x for x, m in zip(vals, ms) if not _failed(m)]) for key, vals in per.items()}
+    e0, e1 = (per[k] for k in ESTIMATOR_MEASURES)
+    worse = [max(a, b) if math.isfinite(a) and math.isfinite(b) else math.nan for a, b in zip(e0, e1)]
+    worst = max(worse) if worse and all(math.isfinite(x) for x in worse) else math.nan  # a seed without extrema: unknown
+    return {"seeds": [int(m["seed"]) for m in ms], "failed_seeds": bad, "per_seed": per, "median": med,
+            "est_worse_of_measures_pct": worse, "est_error_max_pct": worst,
+            "est_within_target": bool(worst <= PAPER_EST_ERROR_PCT)}
+
+
+def oracle_dependence(cases: dict[tuple[str, str, str, int], dict], reused: str | None) -> dict[str, Any]:
+    """What the paper's results owe to the oracle: the headline variant in every condition
+    of :data:`ORACLE_CONDITIONS` over :data:`SPREAD_SEEDS`, under each sensing row of
+    :data:`SENSING_ROWS`.
+
+    * ``rows[condition][controller]``: per sensing row the measures of
+      :data:`ORACLE_METRICS` per seed and their medians (``sensing``), and the onboard
+      median's ratio to the oracle's for the peak and RMS NLG force and its change of the
+      braking distance [m];
+    * ``targets[condition]``: issue 18's targets on onboard opt-fuzzy: its median peak at
+      most :data:`ONBOARD_PEAK_RATIO_TARGET` × the oracle's and :data:`UNBRAKED_SHARE_TARGET`
+      of the onboard unbraked tug's, and the estimator's error within
+      :data:`PAPER_EST_ERROR_PCT` on every seed (both models);
+    * ``claims[sensing model][condition]``: the paper's claims under each model: opt-fuzzy's
+      median reduction against the worse other method (per seed, as the seed spread) against
+      :data:`PEAK_REDUCTION_TARGET`, the methods' order by median peak, the median
+      distances against Table 4 (the paper's conditions; :data:`DISTANCE_TOLERANCE`) and the
+      estimator target;
+    * ``attribution[condition]``: opt-fuzzy's median peak under every row, its ratio to the
+      oracle's and the share of the onboard excess over the oracle that each attribution
+      row (:data:`ORACLE_ATTRIBUTION`) recovers.
+
+    Parameters
+    ----------
+    cases : dict
+        Case metrics by ``(sensing label, condition, controller, seed)``, every one
+        (:func:`oracle_cases`).
+    reused : str or None
+        The sensing row whose paper-condition cases are the seed spread's (:func:`oracle_reused`).
+    """
+    labels = [label for label, *_ in SENSING_ROWS]
+    rows: dict[str, dict] = {}
+    for c in ORACLE_CONDITIONS:
+        rows[c] = {}
+        for k in ORACLE_CONTROLLERS:
+            cells = {label: _oracle_cell([cases[(label, c, k, sd)] for sd in SPREAD_SEEDS])
+                     for label in labels if k in oracle_controllers(label)}
+            orc, onb = cells["oracle"]["median"], cells["onboard"]["median"]
+            rows[c][k] = {"sensing": cells,
+                          "peak_ratio_onboard_over_oracle": _ratio(onb["peak_nlg_force_N"], orc["peak_nlg_force_N"]),
+                          "rms_ratio_onboard_over_oracle": _ratio(onb["rms_nlg_force_N"], orc["rms_nlg_force_N"]),
+                          "distance_change_onboard_minus_oracle_m": onb["braking_distance_m"]
+                          - orc["braking_distance_m"]}
+    targets = {}
+    for c in ORACLE_CONDITIONS:
+        opt = rows[c][ATTRIBUTION_CONTROLLER]
+        unbraked = rows[c]["none"]["sensing"]["onboard"]["median"]["peak_nlg_force_N"]
+        share = _ratio(opt["sensing"]["onboard"]["median"]["peak_nlg_force_N"], unbraked)
+        r = opt["peak_ratio_onboard_over_oracle"]
+        targets[c] = {"peak_ratio_onboard_over_oracle": r, "within_ratio": bool(r <= ONBOARD_PEAK_RATIO_TARGET),
+                      "unbraked_peak_median_N": unbraked, "onboard_share_of_unbraked": share,
+                      "within_unbraked_share": bool(share <= UNBRAKED_SHARE_TARGET),
+                      "est_error_max_pct": {s: opt["sensing"][s]["est_error_max_pct"] for s in SENSING_MODELS},
+                      "est_within_target": {s: opt["sensing"][s]["est_within_target"] for s in SENSING_MODELS}}
+    claims: dict[str, dict] = {}
+    for s in SENSING_MODELS:
+        claims[s] = {}
+        for c in ORACLE_CONDITIONS:
+            red = [_reduction({k: cases[(s, c, k, sd)] for k in METHODS})[2] for sd in SPREAD_SEEDS]
+            med = {k: rows[c][k]["sensing"][s]["median"] for k in METHODS}
+            order = sorted(METHODS, key=lambda k: (med[k]["peak_nlg_force_N"], k))
+            entry: dict[str, Any] = {"reduction_pct": red, "reduction_median_pct": _median(red),
+                                     "reduction_holds": bool(_median(red) >= 100.0 * PEAK_REDUCTION_TARGET),
+                                     "order_by_median_peak": order, "opt_lowest_peak": order[0] == "opt-fuzzy",
+                                     "est_within_target": targets[c]["est_within_target"][s]}
+            if c in PAPER_DISTANCE_M:
+                diff = {k: _pct(med[k]["braking_distance_m"], PAPER_DISTANCE_M[c][i]) for i, k in enumerate(METHODS)}
+                entry["distance_diff_pct"] = diff
+                entry["distances_within"] = all(abs(d) <= 100.0 * DISTANCE_TOLERANCE for d in diff.values())
+            claims[s][c] = entry
+    attribution = {}
+    for c in ORACLE_CONDITIONS:
+        cells = rows[c][ATTRIBUTION_CONTROLLER]["sensing"]
+        peak = {label: cells[label]["median"]["peak_nlg_force_N"] for label in labels}
+        o, b = peak["oracle"], peak["onboard"]
+        gap = b - o
+        attribution[c] = {"peak_median_N": peak, "peak_ratio_to_oracle": {lb: _ratio(x, o) for lb, x in peak.items()},
+                          "gap_recovered": {lb: (b - peak[lb]) / gap if gap > 0 else math.nan
+                                            for lb in ORACLE_ATTRIBUTION},
+                          "reaches_ratio_target": {lb: bool(_ratio(peak[lb], o) <= ONBOARD_PEAK_RATIO_TARGET)
+                                                   for lb in ORACLE_ATTRIBUTION},
+                          "est_error_max_pct": {lb: cells[lb]["est_error_max_pct"] for lb in labels}}
+    return {"variant": HEADLINE, "seeds": list(SPREAD_SEEDS), "conditions": list(ORACLE_CONDITIONS),
+            "controllers": list(ORACLE_CONTROLLERS), "attribution_controller": ATTRIBUTION_CONTROLLER,
+            "sensing_rows": [{"label": label, "sensing": over, "what": what} for label, over, what in SENSING_ROWS],
+            "reused_from_seed_spread": reused,
+            "target": {"peak_ratio_max": ONBOARD_PEAK_RATIO_TARGET, "unbraked_share_max": UNBRAKED_SHARE_TARGET,
+                       "est_error_max_pct": PAPER_EST_ERROR_PCT,
+                       "peak_reduction_min_pct": 100.0 * PEAK_REDUCTION_TARGET,
+                       "distance_tolerance_pct": 100.0 * DISTANCE_TOLERANCE},
+            "rows": rows, "targets": targets, "claims": claims, "attribution": attribution,
+            "targets_met": all(t["within_ratio"] and t["within_unbraked_share"] and t["est_within_target"]["onboard"]
+                               for t in targets.values())}
+
+
+def _pair(a: float, b: float, fmt: str, scale: float = 1.0) -> str:
+    """``a / b`` formatted (each divided by ``scale``), ``–`` for a missing one."""
+    return f"{_num(_finite(a) / scale, fmt)} / {_num(_finite(b) / scale, fmt)}"
+
+
+def _yes(ok: bool, text: str) -> str:
+    """``text``, marked **no** where a target is missed."""
+    return text if ok else f"**{text}, no**"
+
+
+def _span(vals: Sequence[float], fmt: str) -> str:
+    """``min–max`` of the finite ``vals`` formatted, ``–`` if there is none."""
+    ok = [x for x in vals if math.isfinite(x)]
+    return "–" if not ok else (format(min(ok), fmt) + ("" if min(ok) == max(ok) else "–" + format(max(ok), fmt)))
+
+
+def _nan_for_none(x: Any) -> Any:
+    """``x`` with every None (a non-finite number in results.json) as NaN, recursively."""
+    if isinstance(x, dict):
+        return {k: _nan_for_none(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_nan_for_none(v) for v in x]
+    return math.nan if x is None else x
+
+
+def _oracle_markdown(od: dict[str, Any]) -> list[str]:
+    """The report's section "What the paper's results owe to the oracle", every number from
+    ``od`` (:func:`oracle_dependence`, in memory or as results.json holds it)."""
+    od = od | {k: _nan_for_none(od[k]) for k in ("rows", "targets", "claims", "attribution")}
+    conds, seeds, tg = od["conditions"], od["seeds"], od["target"]
+    what = {r["label"]: r["what"] for r in od["sensing_rows"]}
+    opt = od["attribution_controller"]
+    L = ["## What the paper's results owe to the oracle", "",
+         f"Variant {od['variant']}, the conditions " + ", ".join(conds) + ", seeds " + ", ".join(map(str, seeds))
+         + f", under two sensing models (`sensing.model`, docs/sensing.md): `oracle`, {what['oracle']}; "
+         f"`onboard`, {what['onboard']}. For {opt} two attribution rows: `onboard+known-loads`, "
+         f"{what['onboard+known-loads']}, and `onboard+known-friction`, {what['onboard+known-friction']}. "
+         "Medians over the seeds." + (f" The `{od['reused_from_seed_spread']}` cases in the paper's conditions are "
+                                      "the seed spread's and the tables'." if od["reused_from_seed_spread"] else ""),
+         "", "| condition | method | peak (kN) oracle / onboard | onboard / oracle | RMS (kN) oracle / onboard | "
+         "distance (m) oracle / onboard | estimator error, 3 largest extrema (%) oracle / onboard | every "
+         "extremum, of the peak (%) oracle / onboard | load RMSE front / rear (kN), onboard | μ* error / excited "
+         "(%), onboard |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for c in conds:
+        for k in od["controllers"]:
+            r = od["rows"][c][k]
+            o, b = r["sensing"]["oracle"]["median"], r["sensing"]["onboard"]["median"]
+            L.append(f"| {c} | {k} | {_pair(o['peak_nlg_force_N'], b['peak_nlg_force_N'], '.1f', 1e3)} | "
+                     f"{_num(r['peak_ratio_onboard_over_oracle'], '.2f')} | "
+                     f"{_pair(o['rms_nlg_force_N'], b['rms_nlg_force_N'], '.1f', 1e3)} | "
+                     f"{_pair(o['braking_distance_m'], b['braking_distance_m'], '.2f')} | "
+                     f"{_pair(o['est_peak_force_error_pct'], b['est_peak_force_error_pct'], '.1f')} | "
+                     f"{_pair(o['est_extrema_error_pct_of_peak'], b['est_extrema_error_pct_of_peak'], '.1f')} | "
+                     f"{_pair(b['load_est_rmse_tug_front_N'], b['load_est_rmse_tug_rear_N'], '.2f', 1e3)} | "
+                     f"{_pair(b['mu_est_error_pct'], b['mu_excited_pct'], '.0f')} |")
+    L += ["", f"Issue 18's targets on onboard {opt}: its median peak at most {tg['peak_ratio_max']:g} × the "
+          f"oracle's and at most {tg['unbraked_share_max']:.2f} of the unbraked tug's (`none`, onboard); the "
+          f"estimator's error (the worse of its two measures) at most {tg['est_error_max_pct']:g} % on every seed "
+          "(worst seed shown).", "",
+          "| condition | onboard / oracle peak | onboard peak / unbraked | estimator error, worst seed (%): oracle | "
+          "onboard |", "|---|---|---|---|---|"]
+    for c in conds:
+        t = od["targets"][c]
+        L.append(f"| {c} | {_yes(t['within_ratio'], _num(t['peak_ratio_onboard_over_oracle'], '.2f'))} | "
+                 f"{_yes(t['within_unbraked_share'], _num(t['onboard_share_of_unbraked'], '.2f'))} | "
+                 + " | ".join(_yes(t["est_within_target"][s], _num(t["est_error_max_pct"][s], ".1f"))
+                              for s in SENSING_MODELS) + " |")
+    labels = [r["label"] for r in od["sensing_rows"]]
+    L += ["", f"Attribution, {opt}: median peak (kN) under each row, and the share of the onboard peak's excess "
+          "over the oracle's that each attribution row recovers.", "",
+          "| condition | " + " | ".join(labels) + " | recovered by known loads / known friction (%) |",
+          "|---|" + "---|" * (len(labels) + 1)]
+    for c in conds:
+        a = od["attribution"][c]
+        L.append(f"| {c} | " + " | ".join(_num(a["peak_median_N"][lb] / 1e3, ".1f") for lb in labels) + " | "
+                 + " / ".join(_num(100.0 * a["gap_recovered"][lb], ".0f") for lb in ORACLE_ATTRIBUTION) + " |")
+    L += [""] + _oracle_sentences(od) + [""]
+    return L
+
+
+def _oracle_sentences(od: dict[str, Any]) -> list[str]:
+    """The section's conclusions in measured numbers (bullets), from ``od``."""
+    conds, tg, opt = od["conditions"], od["target"], od["attribution_controller"]
+    n = len(conds)
+    cl, T, A = od["claims"], od["targets"], od["attribution"]
+    kl, kf = ORACLE_ATTRIBUTION
+
+    def per_cond(f, fmt):
+        return ", ".join(f"{c} {_num(f(c), fmt)}" for c in conds)
+    out = []
+    held = {s: sum(cl[s][c]["reduction_holds"] for c in conds) for s in SENSING_MODELS}
+    out.append(f"* **Peak reduction of at least {tg['peak_reduction_min_pct']:.0f} %** ({opt} against the worse "
+               "other method, median of the seeds' reductions, %): oracle "
+               + per_cond(lambda c: cl["oracle"][c]["reduction_median_pct"], ".0f") + "; onboard "
+               + per_cond(lambda c: cl["onboard"][c]["reduction_median_pct"], ".0f")
+               + f". It holds in {held['oracle']} of {n} conditions with the oracle and in {held['onboard']} onboard.")
+    low = {s: sum(cl[s][c]["opt_lowest_peak"] for c in conds) for s in SENSING_MODELS}
+    diff = [c for c in conds if cl["onboard"][c]["order_by_median_peak"] != cl["oracle"][c]["order_by_median_peak"]]
+    out.append(f"* **The ranking**: {opt} has the lowest median peak in {low['oracle']} of {n} conditions with the "
+               f"oracle and in {low['onboard']} onboard; the onboard order of the three methods is the oracle's in "
+               f"{n - len(diff)} of {n}" + ("" if not diff else " (not in " + "; ".join(
+                   f"{c}: " + " < ".join(cl["onboard"][c]["order_by_median_peak"]) for c in diff) + ")") + ".")
+    paper = [c for c in conds if "distances_within" in cl["oracle"][c]]
+    within = {s: sum(sum(abs(d) <= tg["distance_tolerance_pct"] for d in cl[s][c]["distance_diff_pct"].values())
+                     for c in paper) for s in SENSING_MODELS}
+    moves = [od["rows"][c][k]["distance_change_onboard_minus_oracle_m"] for c in conds for k in METHODS]
+    out.append(f"* **Braking distances within {tg['distance_tolerance_pct']:.0f} % of Table 4** (the paper's "
+               f"conditions, median distances): {within['oracle']} of {len(paper) * len(METHODS)} with the oracle, "
+               f"{within['onboard']} onboard; onboard changes the three methods' median distances by "
+               f"{_span(moves, '+.2f')} m in the {n} conditions.")
+    est_ok = {s: [c for c in conds if T[c]["est_within_target"][s]] for s in SENSING_MODELS}
+
+    def misses(s):
+        bad = [c for c in conds if c not in est_ok[s]]
+        return "" if not bad else " (missed in " + ", ".join(
+            f"{c}: {_num(T[c]['est_error_max_pct'][s], '.1f')} %" for c in bad) + ")"
+    est_kl = [A[c]["est_error_max_pct"][kl] for c in conds]
+    est_kf = [A[c]["est_error_max_pct"][kf] for c in conds]
+    out.append(f"* **The estimator's {tg['est_error_max_pct']:g} %** ({opt}, the worse of its two measures on "
+               f"every seed) holds in {len(est_ok['oracle'])} of {n} conditions with the oracle{misses('oracle')} "
+               f"and in {len(est_ok['onboard'])} onboard{misses('onboard')}. Onboard, without the main wheel's "
+               "spin, the towing force is pinned by the tug's own equation of motion with the sensed brake torques "
+               "and the estimated loads and friction (docs/sensing.md): with the loads known the worst seed's error "
+               f"is {_span(est_kl, '.1f')} % over the conditions, with the friction known {_span(est_kf, '.1f')} %.")
+    ok_r = [c for c in conds if T[c]["within_ratio"]]
+    ok_u = [c for c in conds if T[c]["within_unbraked_share"]]
+    out.append(f"* **Issue 18's targets**: onboard {opt}'s median peak is within {tg['peak_ratio_max']:g} × the "
+               f"oracle's in {len(ok_r)} of {n} conditions (ratios: "
+               + per_cond(lambda c: T[c]["peak_ratio_onboard_over_oracle"], ".2f") + f") and at most a third of the "
+               f"unbraked tug's in {len(ok_u)} of {n} (shares: "
+               + per_cond(lambda c: T[c]["onboard_share_of_unbraked"], ".2f") + ").")
+    for c in conds:
+        a = A[c]
+        if not T[c]["within_unbraked_share"]:
+            un = T[c]["unbraked_peak_median_N"]
+            out.append(f"  * {c} misses a third of the unbraked tug's ({_num(T[c]['onboard_share_of_unbraked'], '.2f')}): "
+                       f"known loads give {_num(_ratio(a['peak_median_N'][kl], un), '.2f')}, known friction "
+                       f"{_num(_ratio(a['peak_median_N'][kf], un), '.2f')}.")
+        if T[c]["within_ratio"]:
+            continue
+        reach = [lb for lb in ORACLE_ATTRIBUTION if a["reaches_ratio_target"][lb]]
+        verdict = {2: "either alone reaches the target", 0: "neither alone reaches the target"}.get(
+            len(reach), ("axle-load sensing alone reaches the target" if reach == [kl]
+                         else "a known runway friction alone reaches the target"))
+        out.append(f"  * {c} misses the {tg['peak_ratio_max']:g} × ({_num(T[c]['peak_ratio_onboard_over_oracle'], '.2f')} ×): "
+                   f"known loads bring it to {_num(a['peak_ratio_to_oracle'][kl], '.2f')} × (axle-load sensing "
+                   f"recovers {_num(100.0 * a['gap_recovered'][kl], '.0f')} % of the gap), known friction to "
+                   f"{_num(a['peak_ratio_to_oracle'][kf], '.2f')} × ({_num(100.0 * a['gap_recovered'][kf], '.0f')} "
+                   f"%): {verdict}.")
+    gl = [A[c]["gap_recovered"][kl] for c in conds]
+    gf = [A[c]["gap_recovered"][kf] for c in conds]
+    exc = [od["rows"][c][opt]["sensing"]["onboard"]["median"]["mu_excited_pct"] for c in conds]
+    out.append(f"* **What each oracle input is worth** ({opt}'s peak): knowing the loads recovers "
+               f"{_span([100 * x for x in gl], '.0f')} % of the onboard excess over the oracle (median "
+               f"{_num(100 * _median(gl), '.0f')} %), knowing the friction {_span([100 * x for x in gf], '.0f')} % "
+               f"(median {_num(100 * _median(gf), '.0f')} %). The friction estimate is excited in "
+               f"{_span(exc, '.0f')} % of the braking window's samples (medians per condition)"
+               + (": at follow-up braking's low slip it mostly stays on its conservative prior (the wet film's scale)."
+                  if _median(exc) < 50.0 else "."))
+    return out
+
+
 def _attribution_markdown(att: dict[str, Any]) -> list[str]:
     L = ["## Class C: whose ride makes the NLG force", "",
          f"Variant {att['variant']}, class C, seeds " + ", ".join(map(str, SPREAD_SEEDS)) + ", with the "
@@ -1290,8 +1734,8 @@ def report_markdown(summary: dict) -> str:
          + (f", and {len(summary['user_controllers'])} user controller(s) × 3 conditions: "
             + ", ".join(f"`{u['name']}` ({u['spec']})" for u in summary["user_controllers"])
             if summary.get("user_controllers") else "") + ") at seed "
-         f"{summary.get('seed', 1)}, and the seed spread, the class-C attribution, the brake-lag requirement "
-         "and the estimator-requirement grid below, "
+         f"{summary.get('seed', 1)}, and the seed spread, the class-C attribution, the brake-lag requirement, "
+         "the estimator-requirement grid and the section on the oracle below, "
          f"{summary['jobs']} processes, "
          f"{summary['wall_time_s']:.0f} s wall time.", "",
          f"Tables 3 and 4 are the variant **{summary['headline']}**: {V[summary['headline']]['label']}. "
@@ -1351,6 +1795,8 @@ def report_markdown(summary: dict) -> str:
         L += _brake_lag_markdown(summary["brake_lag_requirement"])
     if summary.get("estimator_requirement"):
         L += _requirement_markdown(summary["estimator_requirement"])
+    if summary.get("oracle_dependence"):
+        L += _oracle_markdown(summary["oracle_dependence"])
     L += ["## Why our numbers differ", "", _explanations(summary) if summary.get("seed_spread") else "", ""]
     if summary.get("preset_comparison_md"):
         L += [summary["preset_comparison_md"], ""]
