@@ -181,8 +181,8 @@ def test_corrupt_mjcf_is_one_line(tmp_path, paper):
 def test_reproduce_json_and_refusal_to_overwrite(study_run):
     """The main job from the command line (the session's one run, tests/conftest.py): one
     JSON object (tables, claims, seed spread, the estimator-requirement grid, the class-C
-    attribution, the brake-lag requirement) on standard output, the report on disk, and a
-    second run into the same folder refused."""
+    attribution, the brake-lag requirement, the section on the oracle) on standard output,
+    the report on disk, and a second run into the same folder refused."""
     out, obj = study_run.out, study_run.stdout
     assert Path(obj["out"]) == out and (out / "report.md").is_file()
     assert set(obj["tables"]) == {"table3", "table4"}
@@ -190,6 +190,8 @@ def test_reproduce_json_and_refusal_to_overwrite(study_run):
     assert obj["estimator_requirement"]["largest_noise_scale_meeting_target"]
     assert [r["rough_under"] for r in obj["class_c_attribution"]["rows"]] == ["both", "tug", "aircraft"]
     assert obj["brake_lag_requirement"]["rows"][0]["chosen"]
+    assert obj["oracle_dependence"] == study_run.summary["oracle_dependence"]
+    assert set(obj["oracle_dependence"]["targets"]) == set(obj["oracle_dependence"]["conditions"])
     assert all("holds" in c for c in obj["claims"])
     assert obj["tables"] == study_run.summary["tables"]          # the JSON is the results file's
     assert "exists" in _one_line_error(aeotts("reproduce", "--out", str(out), "--quiet"))

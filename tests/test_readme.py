@@ -76,3 +76,25 @@ def test_readme_headline_table_is_the_studys(study_run):
         measured = t4[cond]["opt-fuzzy"]["distance_m"]
         assert abs(dist - measured) <= README_M_ROUNDING + README_REL_TOL * measured, (cond, dist, measured)
         assert paper_dist == t4[cond]["opt-fuzzy"]["paper_distance_m"]
+
+
+@pytest.mark.skipif(not (ROOT / "README.md").exists(), reason="run from a source checkout")
+def test_readme_oracle_numbers_are_the_studys(study_run):
+    """The README's sentence on the section "What the paper's results owe to the oracle":
+    opt-fuzzy's median peaks onboard and oracle in the standard condition and in the worst
+    condition by the onboard/oracle ratio (named, and checked to be the worst), against this
+    run's results.json within the README's rounding and cross-machine tolerance."""
+    text = " ".join((ROOT / "README.md").read_text().split())
+    m = re.search(r"median peak NLG force is ([\d.]+) kN against the oracle's ([\d.]+) kN \(standard\) and "
+                  r"([\d.]+) against ([\d.]+) kN on ([\w-]+) \(([\d.]+) ×, the worst condition\)", text)
+    assert m, "README: the oracle sentence is missing or reworded"
+    od = study_run.summary["oracle_dependence"]
+    worst = max(od["conditions"], key=lambda c: od["targets"][c]["peak_ratio_onboard_over_oracle"])
+    assert m.group(5) == worst
+    for cond, onb, orc in (("standard", m.group(1), m.group(2)), (worst, m.group(3), m.group(4))):
+        cells = od["rows"][cond]["opt-fuzzy"]["sensing"]
+        for x, s in ((onb, "onboard"), (orc, "oracle")):
+            measured = cells[s]["median"]["peak_nlg_force_N"] / 1e3
+            assert abs(float(x) - measured) <= README_KN_ROUNDING + README_REL_TOL * measured, (cond, s, x, measured)
+    ratio = od["targets"][worst]["peak_ratio_onboard_over_oracle"]
+    assert abs(float(m.group(6)) - ratio) <= 0.05 + README_REL_TOL * ratio

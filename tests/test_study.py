@@ -2,7 +2,8 @@
 
 The whole study runs once per test session, from the command line (``study_run`` in
 tests/conftest.py: 72 short cases, 72 seed-spread cases, 30 cases of the class-C
-attribution, 90 of the brake-lag requirement and 100 of the estimator-requirement grid).
+attribution, 90 of the brake-lag requirement, 100 of the estimator-requirement grid and 202
+of the section on the oracle).
 """
 
 from __future__ import annotations
@@ -340,3 +341,157 @@ def test_variants_keep_their_load_split():
         split = presets.PAPER_LOAD_SPLIT if v.name.startswith("paper-model") else presets.TABLE1_LOAD_SPLIT
         for field, value in split["tug"].items():
             assert v.overrides["tug"][field] == value, (v.name, field)
+
+
+# ------------------------------------------- issue 18: what the results owe to the oracle
+def _od(summary):
+    return summary["oracle_dependence"]
+
+
+def _nan(x):
+    """A results.json number (None where it was not finite) as a float."""
+    return math.nan if x is None else float(x)
+
+
+def _med(vals):
+    ok = [_nan(x) for x in vals if x is not None and math.isfinite(_nan(x))]
+    return float(np.median(ok)) if ok else math.nan
+
+
+def test_oracle_tasks_do_not_run_a_case_twice(paper):
+    """The section's own cases: the headline row (``oracle`` on the study's base, whose
+    sensing is the paper's) leaves out the seed spread's methods and the tables' ``none``
+    in the paper's three conditions; every other case runs once. Counted independently:
+    (none + 3 methods) × 5 conditions × 5 seeds × 2 models, plus opt-fuzzy × 5 × 5 × 2
+    attribution rows, less 3 methods × 3 conditions × 5 seeds and ``none`` × 3 conditions
+    at the tables' seed."""
+    from aeotts_mj.core.params import CONDITIONS, apply_overrides
+    assert study.oracle_reused(paper) == "oracle"
+    tasks = study.oracle_tasks(paper, seed=1)
+    keys = [(t[1].name, t[2], t[3], t[4]) for t in tasks]
+    assert len(set(keys)) == len(keys)
+    n_seeds, n_cond = len(study.SPREAD_SEEDS), len(CONDITIONS)
+    assert len(tasks) == 4 * n_cond * n_seeds * 2 + n_cond * n_seeds * 2 - 3 * 3 * n_seeds - 3
+    oracle = f"{study.HEADLINE}+sensing-oracle"
+    assert not [k for k in keys if k[0] == oracle and k[1] in study.PAPER_CONDITIONS
+                and (k[2] in study.METHODS or k[3] == 1)]
+    onboard = apply_overrides(paper, {"sensing": {"model": "onboard"}}, origin="test")
+    assert study.oracle_reused(onboard) == "onboard"          # --sensing onboard: the spread is the onboard row
+    assert len(study.oracle_tasks(onboard, seed=1)) == len(tasks)
+
+
+def test_oracle_rows_need_no_tuning_of_their_own(paper):
+    """The sensing rows change nothing of the Ziegler-Nichols experiment (they are not in
+    ``tuning_sets``): their inputs digest is the headline's."""
+    from aeotts_mj.control import tune
+    from aeotts_mj.core.params import apply_overrides
+    head = {v.name: v for v in study.VARIANTS}[study.HEADLINE]
+    want = tune.inputs_digest(apply_overrides(paper, head.overrides, origin="test"))
+    for v, _ in study.oracle_variants():
+        assert tune.inputs_digest(apply_overrides(paper, v.overrides, origin="test")) == want, v.name
+
+
+def test_oracle_section_structure(summary):
+    from aeotts_mj.core.params import CONDITIONS
+    od = _od(summary)
+    assert od["conditions"] == list(CONDITIONS) and od["seeds"] == list(study.SPREAD_SEEDS)
+    assert od["reused_from_seed_spread"] == "oracle"
+    labels = [r["label"] for r in od["sensing_rows"]]
+    for c in CONDITIONS:
+        for k in study.ORACLE_CONTROLLERS:
+            cells = od["rows"][c][k]["sensing"]
+            assert set(cells) == (set(labels) if k == study.ATTRIBUTION_CONTROLLER else set(study.SENSING_MODELS))
+            for label, cell in cells.items():
+                assert cell["seeds"] == list(study.SPREAD_SEEDS) and cell["failed_seeds"] == [], (c, k, label)
+                # the oracle has no load estimate, every onboard row has one: the rows really ran their model
+                loads = [_nan(x) for x in cell["per_seed"]["load_est_rmse_tug_rear_N"]]
+                assert all(math.isnan(x) for x in loads) == (label == "oracle"), (c, k, label)
+
+
+def test_oracle_rows_are_the_seed_spreads(summary):
+    """The oracle's cases in the paper's conditions are the seed spread's and the tables':
+    the same reductions and estimator errors per seed exactly, the class-C attribution's
+    peaks, and the tables' ``none`` at seed 1."""
+    od = _od(summary)
+    for cond in study.PAPER_CONDITIONS:
+        sp = _spread(summary, study.HEADLINE, cond)
+        assert od["claims"]["oracle"][cond]["reduction_pct"] == sp["reduction_pct"], cond
+        opt = od["rows"][cond]["opt-fuzzy"]["sensing"]["oracle"]["per_seed"]
+        assert opt["est_peak_force_error_pct"] == sp["est_peak_force_error_pct"], cond
+        none = od["rows"][cond]["none"]["sensing"]["oracle"]["per_seed"]["peak_nlg_force_N"]
+        assert none[study.SPREAD_SEEDS.index(1)] == pytest.approx(
+            summary["tables"]["table3"][cond]["none"]["peak_1e4N"] * 1e4, rel=1e-12), cond
+    both = next(r for r in summary["class_c_attribution"]["rows"] if r["rough_under"] == "both")
+    assert od["rows"]["class-c"]["opt-fuzzy"]["sensing"]["oracle"]["per_seed"]["peak_nlg_force_N"] == both["opt_peak_N"]
+
+
+def test_oracle_medians_ratios_and_verdicts_follow_from_the_seeds(summary):
+    """Every median, ratio, share, verdict and recovered share recomputed from the per-seed
+    numbers (tolerance 1e-12 relative: the same arithmetic in another order)."""
+    od = _od(summary)
+    assert od["target"]["peak_ratio_max"] == 1.5 and od["target"]["unbraked_share_max"] == pytest.approx(1 / 3)
+    for c in od["conditions"]:
+        for k in study.ORACLE_CONTROLLERS:
+            row = od["rows"][c][k]
+            for cell in row["sensing"].values():
+                for key, vals in cell["per_seed"].items():
+                    m = _med(vals)
+                    assert _nan(cell["median"][key]) == pytest.approx(m, rel=1e-12, nan_ok=True), (c, k, key)
+                e0, e1 = (cell["per_seed"][e] for e in study.ESTIMATOR_MEASURES)
+                worse = [max(_nan(a), _nan(b)) for a, b in zip(e0, e1)]
+                assert cell["est_within_target"] == all(w <= study.PAPER_EST_ERROR_PCT for w in worse)
+            med = {s: row["sensing"][s]["median"] for s in study.SENSING_MODELS}
+            assert row["peak_ratio_onboard_over_oracle"] == pytest.approx(
+                med["onboard"]["peak_nlg_force_N"] / med["oracle"]["peak_nlg_force_N"], rel=1e-12)
+            assert row["rms_ratio_onboard_over_oracle"] == pytest.approx(
+                med["onboard"]["rms_nlg_force_N"] / med["oracle"]["rms_nlg_force_N"], rel=1e-12)
+        t, a = od["targets"][c], od["attribution"][c]
+        opt = od["rows"][c]["opt-fuzzy"]
+        assert t["peak_ratio_onboard_over_oracle"] == opt["peak_ratio_onboard_over_oracle"]
+        assert t["within_ratio"] == (t["peak_ratio_onboard_over_oracle"] <= 1.5)
+        unbraked = od["rows"][c]["none"]["sensing"]["onboard"]["median"]["peak_nlg_force_N"]
+        share = opt["sensing"]["onboard"]["median"]["peak_nlg_force_N"] / unbraked
+        assert t["onboard_share_of_unbraked"] == pytest.approx(share, rel=1e-12)
+        assert t["within_unbraked_share"] == (share <= 1.0 / 3.0)
+        for s in study.SENSING_MODELS:
+            assert t["est_within_target"][s] == opt["sensing"][s]["est_within_target"]
+            red = od["claims"][s][c]
+            assert red["reduction_holds"] == (_med(red["reduction_pct"]) >= 50.0)
+            peaks = {k: od["rows"][c][k]["sensing"][s]["median"]["peak_nlg_force_N"] for k in study.METHODS}
+            assert red["order_by_median_peak"] == sorted(peaks, key=peaks.get)
+        p = a["peak_median_N"]
+        for lb in study.ORACLE_ATTRIBUTION:
+            assert p[lb] == opt["sensing"][lb]["median"]["peak_nlg_force_N"]
+            if p["onboard"] > p["oracle"]:
+                assert a["gap_recovered"][lb] == pytest.approx((p["onboard"] - p[lb]) / (p["onboard"] - p["oracle"]),
+                                                               rel=1e-12)
+            assert a["reaches_ratio_target"][lb] == (p[lb] / p["oracle"] <= 1.5)
+    assert od["targets_met"] == all(t["within_ratio"] and t["within_unbraked_share"]
+                                    and t["est_within_target"]["onboard"] for t in od["targets"].values())
+
+
+def test_unbraked_tug_does_not_see_the_sensing_model(summary):
+    """A tug that does not brake cannot feed its estimates back into the plant: ``none``'s
+    NLG force is the same under both models on every seed (tolerance 1e-9 relative: the
+    same plant arithmetic; only the estimator, which acts on nothing, differs)."""
+    od = _od(summary)
+    for c in od["conditions"]:
+        cells = od["rows"][c]["none"]["sensing"]
+        for key in ("peak_nlg_force_N", "rms_nlg_force_N", "braking_distance_m"):
+            assert cells["onboard"]["per_seed"][key] == pytest.approx(cells["oracle"]["per_seed"][key], rel=1e-9), \
+                (c, key)
+
+
+def test_oracle_section_in_the_report(summary):
+    """The report's section carries the exact title, one row per condition and controller,
+    and is the section rendered from results.json (no number of its own)."""
+    report = (summary["_out"] / "report.md").read_text()
+    lines = report.splitlines()
+    i = lines.index("## What the paper's results owe to the oracle")
+    od = _od(summary)
+    section = study._oracle_markdown(od)
+    assert lines[i:i + len(section)] == section
+    rows = [ln for ln in section if ln.startswith("| ") and ln.split("|")[2].strip() in study.ORACLE_CONTROLLERS]
+    assert len(rows) == len(od["conditions"]) * len(study.ORACLE_CONTROLLERS)
+    held = sum(od["claims"]["onboard"][c]["reduction_holds"] for c in od["conditions"])
+    assert f"in {held} onboard." in "\n".join(section)

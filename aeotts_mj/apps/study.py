@@ -310,7 +310,7 @@ def oracle_variants() -> list[tuple[Variant, str]]:
     """``(variant, sensing label)`` of the section on the oracle: the headline variant under
     each sensing row of :data:`SENSING_ROWS`. Their tug brake and tyre are the headline's,
     so their Ziegler-Nichols experiment is the headline's (``tune.experiment_inputs`` does
-    not read ``sensing``): they are not in :func:`tuning_sets`."""
+    not read ``sensing``, tests/test_study.py checks it): they are not in :func:`tuning_sets`."""
     head = {v.name: v for v in VARIANTS}[HEADLINE]
     return [(Variant(f"{HEADLINE}+sensing-{label}", _merged(head.overrides, {"sensing": over}),
                      f"{HEADLINE}, sensing {label}: {what}"), label) for label, over, what in SENSING_ROWS]
@@ -336,7 +336,13 @@ def oracle_reused(params: Params) -> str | None:
 
 
 def oracle_controllers(label: str) -> tuple[str, ...]:
-    """The controllers a sensing row of :data:`SENSING_ROWS` runs."""
+    """The controllers a sensing row of :data:`SENSING_ROWS` runs.
+
+    Parameters
+    ----------
+    label : str
+        The row's label (``oracle``, ``onboard``, or one of :data:`ORACLE_ATTRIBUTION`).
+    """
     return ORACLE_CONTROLLERS if label in SENSING_MODELS else (ATTRIBUTION_CONTROLLER,)
 
 
@@ -1231,7 +1237,8 @@ def _oracle_cell(ms: Sequence[dict]) -> dict[str, Any]:
     med = {key: _median([x for x, m in zip(vals, ms) if not _failed(m)]) for key, vals in per.items()}
     e0, e1 = (per[k] for k in ESTIMATOR_MEASURES)
     worse = [max(a, b) if math.isfinite(a) and math.isfinite(b) else math.nan for a, b in zip(e0, e1)]
-    worst = max(worse) if worse and all(math.isfinite(x) for x in worse) else math.nan  # a seed without extrema: unknown
+    # a seed without extrema: unknown
+    worst = max(worse) if worse and all(math.isfinite(x) for x in worse) else math.nan
     return {"seeds": [int(m["seed"]) for m in ms], "failed_seeds": bad, "per_seed": per, "median": med,
             "est_worse_of_measures_pct": worse, "est_error_max_pct": worst,
             "est_within_target": bool(worst <= PAPER_EST_ERROR_PCT)}
@@ -1412,6 +1419,16 @@ def _oracle_markdown(od: dict[str, Any]) -> list[str]:
     return L
 
 
+def _reach_phrase(reach: Sequence[str]) -> str:
+    """Which attribution rows of :data:`ORACLE_ATTRIBUTION` reach a target, in words."""
+    if len(reach) == len(ORACLE_ATTRIBUTION):
+        return "either alone reaches the target"
+    if not reach:
+        return "neither alone reaches the target"
+    return ("axle-load sensing alone reaches the target" if list(reach) == [ORACLE_ATTRIBUTION[0]]
+            else "a known runway friction alone reaches the target")
+
+
 def _oracle_sentences(od: dict[str, Any]) -> list[str]:
     """The section's conclusions in measured numbers (bullets), from ``od``."""
     conds, tg, opt = od["conditions"], od["target"], od["attribution_controller"]
@@ -1433,7 +1450,10 @@ def _oracle_sentences(od: dict[str, Any]) -> list[str]:
     out.append(f"* **The ranking**: {opt} has the lowest median peak in {low['oracle']} of {n} conditions with the "
                f"oracle and in {low['onboard']} onboard; the onboard order of the three methods is the oracle's in "
                f"{n - len(diff)} of {n}" + ("" if not diff else " (not in " + "; ".join(
-                   f"{c}: " + " < ".join(cl["onboard"][c]["order_by_median_peak"]) for c in diff) + ")") + ".")
+                   f"{c}: " + " < ".join(cl["onboard"][c]["order_by_median_peak"]) for c in diff) + ")")
+               + ". Onboard over oracle, median peak per method over the conditions: " + "; ".join(
+                   f"{k} {_span([od['rows'][c][k]['peak_ratio_onboard_over_oracle'] for c in conds], '.2f')} ×"
+                   for k in METHODS) + ".")
     paper = [c for c in conds if "distances_within" in cl["oracle"][c]]
     within = {s: sum(sum(abs(d) <= tg["distance_tolerance_pct"] for d in cl[s][c]["distance_diff_pct"].values())
                      for c in paper) for s in SENSING_MODELS}
@@ -1441,7 +1461,7 @@ def _oracle_sentences(od: dict[str, Any]) -> list[str]:
     out.append(f"* **Braking distances within {tg['distance_tolerance_pct']:.0f} % of Table 4** (the paper's "
                f"conditions, median distances): {within['oracle']} of {len(paper) * len(METHODS)} with the oracle, "
                f"{within['onboard']} onboard; onboard changes the three methods' median distances by "
-               f"{_span(moves, '+.2f')} m in the {n} conditions.")
+               f"{_num(min(moves), '+.2f')} to {_num(max(moves), '+.2f')} m in the {n} conditions.")
     est_ok = {s: [c for c in conds if T[c]["est_within_target"][s]] for s in SENSING_MODELS}
 
     def misses(s):
@@ -1467,16 +1487,20 @@ def _oracle_sentences(od: dict[str, Any]) -> list[str]:
         a = A[c]
         if not T[c]["within_unbraked_share"]:
             un = T[c]["unbraked_peak_median_N"]
-            out.append(f"  * {c} misses a third of the unbraked tug's ({_num(T[c]['onboard_share_of_unbraked'], '.2f')}): "
-                       f"known loads give {_num(_ratio(a['peak_median_N'][kl], un), '.2f')}, known friction "
-                       f"{_num(_ratio(a['peak_median_N'][kf], un), '.2f')}.")
+            out.append(f"  * {c} misses a third of the unbraked tug's "
+                       f"({_num(T[c]['onboard_share_of_unbraked'], '.2f')}; the oracle's "
+                       f"{_num(_ratio(a['peak_median_N']['oracle'], un), '.2f')}): known loads give "
+                       f"{_num(_ratio(a['peak_median_N'][kl], un), '.2f')}, known friction "
+                       f"{_num(_ratio(a['peak_median_N'][kf], un), '.2f')}: "
+                       + _reach_phrase([lb for lb in ORACLE_ATTRIBUTION
+                                        if _ratio(a["peak_median_N"][lb], un) <= tg["unbraked_share_max"]])
+                       + (", nor does the oracle" if _ratio(a["peak_median_N"]["oracle"], un) > tg["unbraked_share_max"]
+                          else "") + ".")
         if T[c]["within_ratio"]:
             continue
-        reach = [lb for lb in ORACLE_ATTRIBUTION if a["reaches_ratio_target"][lb]]
-        verdict = {2: "either alone reaches the target", 0: "neither alone reaches the target"}.get(
-            len(reach), ("axle-load sensing alone reaches the target" if reach == [kl]
-                         else "a known runway friction alone reaches the target"))
-        out.append(f"  * {c} misses the {tg['peak_ratio_max']:g} × ({_num(T[c]['peak_ratio_onboard_over_oracle'], '.2f')} ×): "
+        verdict = _reach_phrase([lb for lb in ORACLE_ATTRIBUTION if a["reaches_ratio_target"][lb]])
+        out.append(f"  * {c} misses the {tg['peak_ratio_max']:g} × "
+                   f"({_num(T[c]['peak_ratio_onboard_over_oracle'], '.2f')} ×): "
                    f"known loads bring it to {_num(a['peak_ratio_to_oracle'][kl], '.2f')} × (axle-load sensing "
                    f"recovers {_num(100.0 * a['gap_recovered'][kl], '.0f')} % of the gap), known friction to "
                    f"{_num(a['peak_ratio_to_oracle'][kf], '.2f')} × ({_num(100.0 * a['gap_recovered'][kf], '.0f')} "
