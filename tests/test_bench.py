@@ -21,7 +21,8 @@ from aeotts_mj.core.params import CONTROLLERS
 from aeotts_mj.loop.simulation import STAGES
 
 TOP = {"cpu_count", "timestep_s", "control_substeps", "bare_step_us", "closed_loop", "components", "analytic",
-       "targets", "kernel", "compile_s", "native_callback"}
+       "targets", "kernel", "compile_s", "native_callback", "sensing_model", "compile_control_s",
+       "compiled_estimator", "compiled_controller", "closed_loop_onboard"}
 TARGETS = {"opt_fuzzy_realtime_factor_at_least_20", "opt_fuzzy_ratio_to_bare_step_at_most_5"}
 LOOP = {"wall_time_s", "sim_time_s", "realtime_factor", "per_physics_step_us", "stage_per_physics_step_us",
         "ratio_to_bare_step"}
@@ -66,7 +67,11 @@ def test_documented_keys(bench_run, paper):
 
 def test_figures_are_positive_finite(bench_run):
     out, _ = bench_run
-    _positive_finite({k: v for k, v in out.items() if k not in ("targets", "kernel", "compile_s", "native_callback")})
+    _positive_finite({k: v for k, v in out.items() if k not in ("targets", "kernel", "compile_s", "native_callback",
+                                                                   "sensing_model", "compiled_estimator",
+                                                                   "compiled_controller", "compile_control_s")})
+    assert out["sensing_model"] == "oracle" and out["compile_control_s"] >= 0.0
+    assert set(out["closed_loop_onboard"]) == {"opt-fuzzy"} and set(out["closed_loop_onboard"]["opt-fuzzy"]) == LOOP
     # the C callback runs only with the compiled kernel
     assert isinstance(out["native_callback"], bool) and (out["kernel"] == "compiled" or not out["native_callback"])
     assert all(isinstance(out["targets"][k], bool) for k in TARGETS)

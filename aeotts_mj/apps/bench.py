@@ -9,11 +9,15 @@ meaningful on a noisy machine:
   load of the cached machine code, the self-check; 0 for ``python``), measured before
   and kept out of every loop figure; ``native_callback``: whether MuJoCo called the
   compiled force laws as a C function (``plant.Plant.native``) in the closed loops;
+  ``compile_control_s``: the same first use of the estimator's and the controllers'
+  compiled kernels (``compiled_estimator``, ``compiled_controller``: whether they run);
 * ``bare_step_us``: ``mj_step`` of the compiled model with no Python in the loop
   (``mujoco.mj_step(m, d, nstep=N)``, callbacks removed): the limit.
 * per controller, the standard case end to end (the fastest of :data:`LOOP_REPEAT` identical
   runs): wall time per physics step, the real-time factor, and the stage breakdown of the
-  run loop (``loop.period.STAGES``);
+  run loop (``loop.period.STAGES``), under the paper's ``oracle`` sensing model (the loop
+  issue 19 measures); ``closed_loop_onboard``: opt-fuzzy under ``onboard`` sensing, with
+  its load, friction and onset estimation;
 * components timed on their own on states of a real run: the plant's passive
   callback (tyre and PUHS forces), one estimator step, one fuzzy-surface evaluation,
   one controller step (distribution, inverse tyre model, slip loops), the synthesis of a
@@ -39,7 +43,9 @@ from aeotts_mj.control import fuzzy
 from aeotts_mj.apps import record
 from aeotts_mj.laws import terrain
 from aeotts_mj.apps.crosscheck import crosscheck
-from aeotts_mj.core.params import Params
+from aeotts_mj.control.controllers import compiled_targets_available
+from aeotts_mj.control.estimator import compiled_filter_available
+from aeotts_mj.core.params import Params, apply_overrides
 from aeotts_mj.core.presets import preset
 from aeotts_mj.loop.simulation import ControlInput, Simulation
 from aeotts_mj.apps.study import reproduce
@@ -195,12 +201,20 @@ def run(params: Params | None = None, include_reproduce: bool = True, log=None) 
         ``log(message)`` for progress; default a line on standard error.
     """
     params = params or preset()
+    # the closed loop of issue 19 is the paper's (oracle) loop; the onboard one is measured beside it
+    onboard = apply_overrides(params, {"sensing": {"model": "onboard"}}, origin="bench")
+    params = apply_overrides(params, {"sensing": {"model": "oracle"}}, origin="bench")
     log = log or (lambda msg: print(msg, file=sys.stderr))
     out: dict = {"cpu_count": os.cpu_count(), "timestep_s": params.sim.timestep,
-                 "control_substeps": params.sim.control_substeps}
+                 "control_substeps": params.sim.control_substeps, "sensing_model": "oracle"}
     log("bench: force-law kernel")
     out["kernel"] = plant_jit.choice()
     out["compile_s"] = plant_jit.compile_seconds() if out["kernel"] == "compiled" else 0.0
+    # the estimator's and the controllers' compiled kernels: their first use in this process
+    t0 = time.perf_counter()
+    compiled_ukf, compiled_ctl = compiled_filter_available(), compiled_targets_available(params)
+    out["compile_control_s"] = time.perf_counter() - t0
+    out["compiled_estimator"], out["compiled_controller"] = bool(compiled_ukf), bool(compiled_ctl)
     log("bench: bare mj_step")
     out["bare_step_us"] = 1e6 * bare_step(params)
     out["closed_loop"] = {}
@@ -212,6 +226,10 @@ def run(params: Params | None = None, include_reproduce: bool = True, log=None) 
         out["closed_loop"][k] = res
         if k == "opt-fuzzy":
             keep = (s, r)
+    log("bench: closed loop, standard / opt-fuzzy, onboard sensing")
+    res, _, _ = closed_loop(onboard, "opt-fuzzy")
+    res["ratio_to_bare_step"] = res["per_physics_step_us"] / out["bare_step_us"]
+    out["closed_loop_onboard"] = {"opt-fuzzy": res}
     out["native_callback"] = bool(keep[0].plant.native)
     log("bench: components")
     out["components"] = components(*keep)

@@ -225,6 +225,7 @@ class ControlLoop:
         tug_tire = params.tug_tire
         onb = detector = None
         t_link = math.inf
+        t_known = onset if sensing == "oracle" else math.inf    # the onset as the tug knows it [s]
         if sensing == "onboard":
             sg = params.sensing
             onb = OnboardSensors(sg, bp.tug_torque_gain, self.seed, period)
