@@ -30,6 +30,17 @@ def pytest_collection_modifyitems(config, items):
 
 @pytest.fixture(scope="session")
 def paper():
+    """The paper preset under the paper's sensing model (``oracle``: the true loads, surface
+    and onset), the model the paper's claims and most physics tests are about; the preset's
+    own default is ``onboard`` (tests/test_sensing.py covers it)."""
+    from aeotts_mj.core.params import apply_overrides
+    from aeotts_mj.core.presets import preset
+    return apply_overrides(preset("paper"), {"sensing": {"model": "oracle"}}, origin="tests: the paper's oracle")
+
+
+@pytest.fixture(scope="session")
+def paper_onboard():
+    """The paper preset as it is shipped: ``onboard`` sensing (only what the tug measures)."""
     from aeotts_mj.core.presets import preset
     return preset("paper")
 

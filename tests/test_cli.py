@@ -231,7 +231,7 @@ def test_run_provenance_everywhere_and_no_silent_overwrite(tmp_path):
     assert p.returncode == 0, p.stderr
     obj = json.loads(p.stdout)
     prov = obj["provenance"]
-    assert prov["aeotts_version"] == __version__ and prov["preset"] == "paper" and prov["sensing_model"] == "oracle"
+    assert prov["aeotts_version"] == __version__ and prov["preset"] == "paper" and prov["sensing_model"] == "onboard"   # the preset's default
     assert prov["params_file"] is None and prov["params_file_sha256"] is None
     assert prov["params_digest"] == params.digest(preset("paper"))  # computed here, in this process
     assert (prov["runway_source"], prov["runway_class"], prov["runway_seed"]) == ("condition", "A", 1)
@@ -241,7 +241,7 @@ def test_run_provenance_everywhere_and_no_silent_overwrite(tmp_path):
     for f in (csv_path, spectrum):
         head = _provenance_lines(f)
         assert head["params_digest"] == prov["params_digest"] and head["params_file"] == "null"
-        assert head["command_line"] == prov["command_line"] and head["sensing_model"] == "oracle"
+        assert head["command_line"] == prov["command_line"] and head["sensing_model"] == "onboard"
     # numpy's reader, told how many comment lines head the file (genfromtxt takes a first
     # comment line for the names), and the package's own reader agree
     head = _provenance_lines(csv_path)

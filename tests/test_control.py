@@ -24,7 +24,7 @@ from aeotts_mj.laws import tire as T
 from aeotts_mj.control import tune
 from aeotts_mj.core.presets import load_params, preset
 
-PARAMS = preset()
+PARAMS = P.apply_overrides(preset(), {"sensing": {"model": "oracle"}})   # the paper's oracle sensing
 CP = PARAMS.control
 TP = PARAMS.tug_tire
 PERIOD = PARAMS.sim.timestep * PARAMS.sim.control_substeps

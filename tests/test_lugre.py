@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from aeotts_mj.core.params import Params
+from aeotts_mj.core.params import Params, apply_overrides
 from aeotts_mj.laws import lugre as L
 from aeotts_mj.laws import tire as T
 from aeotts_mj.loop.simulation import Simulation
 
-P = Params()
+P = apply_overrides(Params(), {"sensing": {"model": "oracle"}})   # the paper's oracle loop (the numbers below are its)
 TIRES = {"tug": P.tug_tire, "main": P.main_tire}
 EPS = np.finfo(float).eps
 V_R = (-12.0, -3.0, -0.4, -1e-3, -1e-9, 0.0, 1e-9, 1e-3, 0.4, 3.0)      # slip velocities [m/s]

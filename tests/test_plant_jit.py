@@ -21,13 +21,13 @@ import numpy as np
 import pytest
 
 from aeotts_mj.core.errors import UserError
-from aeotts_mj.core.params import Params
+from aeotts_mj.core.params import Params, apply_overrides
 from aeotts_mj.engines import callbacks, plant, plant_jit
 from aeotts_mj.laws import lugre
 from aeotts_mj.loop.simulation import Simulation
 
 numba = pytest.importorskip("numba")
-P = Params()
+P = apply_overrides(Params(), {"sensing": {"model": "oracle"}})   # the paper's oracle loop (the numbers below are its)
 EPS = np.finfo(float).eps
 KERNEL_REL = 4 * EPS
 """Compiled against Python kernel, per value: the same operations in the same order give the

@@ -26,6 +26,12 @@ from aeotts_mj.laws.sensors import OnboardSensors
 from aeotts_mj.loop.simulation import Simulation
 
 
+def test_the_default_is_onboard_and_the_paper_model_oracle():
+    """A real tug by default; the paper's model keeps the paper's assumption."""
+    assert preset("paper").sensing.model == "onboard" and preset("b737-800").sensing.model == "onboard"
+    assert preset("paper-model").sensing.model == "oracle"
+
+
 def _onboard(**sensing):
     return apply_overrides(preset("paper"), {"sensing": {"model": "onboard", **sensing}})
 
@@ -62,7 +68,7 @@ def test_onboard_measurements_hide_the_oracle(link):
 
 
 def test_oracle_measurements_carry_the_truth():
-    p = preset("paper")
+    p = preset("paper-model")                 # the paper's model keeps the paper's oracle
     _Spy.seen = []
     Simulation(p, "standard", _Spy, 1).run(0.3)
     assert all(m.oracle is not None and m.sensing == "oracle" and m.t_onset == p.sim.brake_onset
@@ -90,7 +96,8 @@ def test_onboard_sensor_noise_and_link_latency():
 def test_the_sensing_model_leaves_the_seed_s_other_noise_alone():
     """The onboard sensors draw from their own stream: the accelerometer readings of a run
     before the brake onset (where both models' plants are the same) are identical."""
-    rs = [Simulation(p, "standard", "none", 3).run(0.4) for p in (preset("paper"), _onboard())]
+    oracle = apply_overrides(preset("paper"), {"sensing": {"model": "oracle"}})
+    rs = [Simulation(p, "standard", "none", 3).run(0.4) for p in (oracle, _onboard())]
     a, b = (r.columns["tug_accel_meas_mps2"] for r in rs)
     assert np.array_equal(a, b)
 

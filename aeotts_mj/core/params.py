@@ -482,8 +482,9 @@ class SensingParams:
     control/friction.py).
     """
 
-    model: str = P("oracle", "-", "chosen: 'oracle' (the paper's known loads and μ) or 'onboard' (only what the "
-                   "tug measures); the paper's tables are oracle", check="choice:oracle|onboard")
+    model: str = P("onboard", "-", "chosen: 'onboard' (only what the tug measures: a real tug) or 'oracle' (the "
+                   "paper's known loads, μ and onset: the preset 'paper-model' and the paper's tables)",
+                   check="choice:oracle|onboard")
     brake_pressure_noise_std: float = P(3.75e4, "Pa", "chosen: a brake-line pressure transducer of 0.25 % of "
                                         "its 150 bar full scale (industrial thin-film transducers: 0.1-0.5 % FS); "
                                         "onboard only", check="nonnegative", bounds=(0.0, 1.0e7))

@@ -204,7 +204,8 @@ TABLE1_LOAD_SPLIT = {"tug": {"cg_to_nose_wheel": _TUG.cg_to_nose_wheel,
 def paper_model() -> Params:
     """The paper's model: the paper preset with Eq. 6's load split and the methods as
     published (``control.ft_correction = false``), validated."""
-    return apply_overrides(preset("paper"), {**PAPER_LOAD_SPLIT, "control": {"ft_correction": False}},
+    return apply_overrides(preset("paper"), {**PAPER_LOAD_SPLIT, "control": {"ft_correction": False},
+                                             "sensing": {"model": "oracle"}},
                            origin="preset paper-model")
 
 
