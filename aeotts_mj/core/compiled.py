@@ -19,23 +19,47 @@ import os
 import sys
 from typing import Callable, Sequence
 
+from aeotts_mj.core.errors import UserError
 from aeotts_mj.core.lazy import LazyModule
 
-__all__ = ["KERNEL_ENV", "compile_kernel", "compiled_wanted", "numba"]
+__all__ = ["KERNEL_ENV", "KERNELS", "kernel_choice", "compile_kernel", "compiled_wanted", "numba"]
 
 numba = LazyModule("numba")
 
 KERNEL_ENV = "AEOTTS_KERNEL"
-"""Environment variable: ``python`` runs the pure-Python reference code; unset or anything
-else runs the compiled code where numba is importable."""
+"""Environment variable that selects the implementation of every compiled kernel (the
+plant's force laws, the UKF step, the controller's targets): ``python`` (the pure-Python
+reference) or ``compiled`` (the default, where numba is importable)."""
+
+KERNELS = ("python", "compiled")
+"""The values :data:`KERNEL_ENV` accepts."""
+
+
+def kernel_choice(name: str | None = None) -> str:
+    """The implementation asked for: ``name``, else ``$AEOTTS_KERNEL``, else ``compiled``.
+
+    Parameters
+    ----------
+    name : {'python', 'compiled'}, optional
+        An explicit choice (default None: the environment's).
+
+    Raises
+    ------
+    UserError
+        An unknown name (one line naming the variable and the choices).
+    """
+    name = name if name is not None else os.environ.get(KERNEL_ENV, "compiled")
+    if name not in KERNELS:
+        raise UserError(f"{KERNEL_ENV} must be one of {', '.join(KERNELS)}, got {name!r}")
+    return name
 
 _BUILT: dict[str, object] = {}
 """Kernels built in this process, by name; False for one that could not be built."""
 
 
 def compiled_wanted() -> bool:
-    """Whether the compiled code is asked for (``AEOTTS_KERNEL`` is not ``python``)."""
-    return os.environ.get(KERNEL_ENV, "compiled") != "python"
+    """Whether the compiled code is asked for (:func:`kernel_choice` is ``compiled``)."""
+    return kernel_choice() == "compiled"
 
 
 def compile_kernel(name: str, fn: Callable, warmup: Sequence, jitable: Sequence[Callable] = ()):

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 import sys
 import time
 import types
@@ -38,7 +37,7 @@ import types
 import mujoco
 import numpy as np
 
-from aeotts_mj.core.errors import UserError
+from aeotts_mj.core.compiled import KERNEL_ENV, KERNELS, kernel_choice
 from aeotts_mj.core.lazy import LazyModule
 from aeotts_mj.laws import lugre, puhs
 from aeotts_mj.laws.lugre import bristle_beta, bristle_update, stribeck_g
@@ -51,10 +50,6 @@ numba_extending = LazyModule("numba.extending")
 __all__ = ["KERNEL_ENV", "KERNELS", "passive_arrays", "passive_table", "table", "commit_arrays", "kernel",
            "compiled_law", "compile_seconds", "choice"]
 
-KERNEL_ENV = "AEOTTS_KERNEL"
-"""Environment variable that selects the force-law implementation: ``python`` or ``compiled``."""
-KERNELS = ("python", "compiled")
-"""The values :data:`KERNEL_ENV` (and ``plant.Plant``'s ``kernel``) accept."""
 
 SELF_CHECK_REL = 1e-12
 """Largest relative difference (of the largest generalized force) between the compiled
@@ -654,9 +649,7 @@ def choice(kernel_name: str | None = None) -> str:
     UserError
         An unknown name.
     """
-    name = kernel_name if kernel_name is not None else os.environ.get(KERNEL_ENV, "compiled")
-    if name not in KERNELS:
-        raise UserError(f"{KERNEL_ENV} must be one of {', '.join(KERNELS)}, got {name!r}")
+    name = kernel_choice(kernel_name)
     if name == "compiled" and kernel() is None:
         return "python"
     return name
