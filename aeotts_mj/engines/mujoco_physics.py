@@ -158,17 +158,17 @@ class MujocoPhysics:
         c["aircraft_pitch_rad"][k] = qpos[h.qpos["aircraft_pitch"]]
         c["nlg_strut_m"][k] = d.ten_length[self._ten[0]]
         c["mlg_strut_m"][k] = d.ten_length[self._ten[1]]
+        q = qpos.tolist()               # plain floats: one conversion, not one numpy scalar per column
         for key, i in self._qpos_keys:
-            c[key][k] = qpos[i]
+            c[key][k] = q[i]
         v_eps = self.params.tug_tire.v_eps
-        for (R, ks, kn, kf, kb, ko, kz), w in zip(self._wheel_keys, pl.wheels):
-            v = w.v
-            c[ks][k] = (v - w.omega * R) / v if v > v_eps else 0.0
-            c[kn][k] = w.F_n
-            c[kf][k] = -w.F_x
-            c[kb][k] = -w.tau_b
-            c[ko][k] = w.omega
-            c[kz][k] = w.z
+        for (R, ks, kn, kf, kb, ko, kz), (v, om, F_n, F_x, tau_b, z) in zip(self._wheel_keys, pl.wheel_rows()):
+            c[ks][k] = (v - om * R) / v if v > v_eps else 0.0
+            c[kn][k] = F_n
+            c[kf][k] = -F_x
+            c[kb][k] = -tau_b
+            c[ko][k] = om
+            c[kz][k] = z
 
     def meta(self, periods: int) -> dict[str, Any]:
         """Time step, control period, the aircraft's weight, the NLG limit and the steps taken.

@@ -549,6 +549,11 @@ class Plant:
         for w, a in zip(self.wheels, self.act):
             ctrl[a] = w.tau_b
 
+    def wheel_rows(self) -> list[list[float]]:
+        """Per wheel (tug front, tug rear, main) ``[v, omega, F_n, F_x, tau_b, z]`` as plain
+        floats [m/s, rad/s, N, N, N·m, m]: what a recorder reads, in one call."""
+        return [[w.v, w.omega, w.F_n, w.F_x, w.tau_b, w.z] for w in self.wheels]
+
     def wheels_omega(self) -> tuple[float, float, float]:
         """Absolute spin rates of the three wheels after the last step [rad/s]."""
         return tuple(w.omega for w in self.wheels)
@@ -623,6 +628,9 @@ _STATE_COLUMNS = {"z": plant_jit.S_Z, "z_next": plant_jit.S_ZN, "F_n": plant_jit
                   "v_r": plant_jit.S_VR, "v": plant_jit.S_V, "omega": plant_jit.S_OM, "tau_b": plant_jit.S_TAU,
                   "T_cap": plant_jit.S_CAP, "scale": plant_jit.S_SCALE, "servo_slip": plant_jit.S_SERVO}
 """WheelState's fields and their columns in the compiled plant's state array."""
+
+_ROW_COLUMNS = np.array([_STATE_COLUMNS[f] for f in ("v", "omega", "F_n", "F_x", "tau_b", "z")])
+"""The state array's columns of :meth:`Plant.wheel_rows`, in its order."""
 for _name, _col in _STATE_COLUMNS.items():
     setattr(_ArrayWheel, _name, _wheel_field(_col))
 
@@ -784,6 +792,10 @@ class CompiledPlant(Plant):
         if d is not self._d:
             self._bind(d)
         self._fn_passive(self._tab)
+
+    def wheel_rows(self) -> list[list[float]]:
+        """As :meth:`Plant.wheel_rows`, read from the state array in one call."""
+        return self._st[:, _ROW_COLUMNS].tolist()
 
     def wheels_omega(self) -> tuple[float, float, float]:
         """Absolute spin rates of the three wheels after the last step [rad/s]."""

@@ -104,10 +104,12 @@ class Sensors:
         tuple
             ``(a1, a2, (ω_front, ω_rear, ω_main))`` with noise added.
         """
-        na = self.rng.normal(0.0, 1.0, 2) * self.sa
-        nw = self.rng.normal(0.0, 1.0, 3) * self.sw
-        return (a_tug + na[0], a_aircraft + na[1],
-                (omegas[0] + nw[0], omegas[1] + nw[1], omegas[2] + nw[2]))
+        # one draw of five standard normals: the same numbers, in the same order, as two
+        # draws of two and three (numpy's Generator consumes its stream element by element)
+        z1, z2, z3, z4, z5 = self.rng.standard_normal(5).tolist()
+        sa, sw = self.sa, self.sw
+        return (a_tug + z1 * sa, a_aircraft + z2 * sa,
+                (omegas[0] + z3 * sw, omegas[1] + z4 * sw, omegas[2] + z5 * sw))
 
 
 class OnboardSensors:
