@@ -260,8 +260,9 @@ def test_runway_class_in_a_file_says_where_the_class_comes_from(tmp_path):
 
 def test_digest_is_of_the_resolved_set(paper):
     """Two routes to the same values (a --set of the default value) give the same digest;
-    one changed field, or another preset, changes it."""
-    d0 = P.digest(paper)
+    one changed field, or another preset, or another sensing model, changes it."""
+    d0 = P.digest(preset("paper"))
+    assert P.digest(paper) != d0            # the fixture is the preset under the oracle
     assert len(d0) == 64
     assert P.digest(load_params(None, "paper", sets=["tug.mass=1.3e4"])) == d0
     assert P.digest(load_params(None, "paper", sets=["tug.mass=1.31e4"])) != d0

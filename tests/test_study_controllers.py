@@ -267,7 +267,7 @@ def test_cli_a_failed_case_is_exit_3_with_the_study_kept(tmp_path, monkeypatch, 
         (Path(out_) / "report.md").write_text("# report\n")
         return {"out": str(out_), "wall_time_s": 1.0, "jobs": 1, "claims": [], "tables": {}, "seed_spread": {},
                 "estimator_requirement": {}, "class_c_attribution": {}, "brake_lag_requirement": {},
-                "user_controllers": [], "ranking": {},
+                "user_controllers": [], "ranking": {}, "oracle_dependence": {},
                 "failed_cases": [{"variant": "paper-model", "condition": "wet", "controller": "towing-force-pid",
                                   "seed": 2, "failure": "controller TowingForcePID: step raised ValueError: x"}]}
     monkeypatch.setattr(study, "reproduce", fake)
