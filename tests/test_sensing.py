@@ -140,3 +140,27 @@ def test_onboard_estimates_loads_and_friction():
     before = np.arange(len(ok)) < first
     assert before[ok].sum() > 50
     assert np.all(np.abs(c["tug_front_scale_est"][ok & before] / prior[ok & before] - 1.0) < 0.03)
+
+
+@pytest.mark.slow
+def test_axle_deflection_sensors_bring_the_load_estimate_to_the_plant():
+    """With the tyre-deflection sensors (σ_d = 0.5 mm, i.e. 2-2.5 kN through k1, k2) fused
+    into the load model, the tug's load estimates come within 5 kN RMS of the plant's
+    (measured 2.0 and 2.4 kN on a full standard stop, against 16 and 22 kN without them)."""
+    r0 = Simulation(_onboard(), "standard", "opt-fuzzy", 1).run(3.0)
+    r1 = Simulation(_onboard(axle_deflection=True), "standard", "opt-fuzzy", 1).run(3.0)
+    for w in ("tug_front", "tug_rear"):
+        e0, e1 = (r.columns[f"{w}_load_est_N"][1:] - r.columns[f"{w}_normal_load_N"][1:] for r in (r0, r1))
+        rms0, rms1 = (float(np.sqrt(np.mean(e ** 2))) for e in (e0, e1))
+        assert rms1 < 5e3 and rms1 < 0.3 * rms0, (w, rms0, rms1)
+
+
+def test_clamp_load_cell_is_the_estimate_s_towing_force():
+    """With the load cell the estimate's Ft is its reading: the plant's towing force plus
+    white noise of σ = load_cell_noise_std (here 0, so equal to the plant's to rounding)."""
+    r = Simulation(_onboard(clamp_load_cell=True, load_cell_noise_std=0.0), "standard", "none", 1).run(0.5)
+    c = r.columns
+    assert np.allclose(c["ft_est_N"][1:], c["ft_N"][1:], rtol=0.0, atol=1e-9 * np.abs(c["ft_N"]).max())
+    s = OnboardSensors(_onboard(clamp_load_cell=True).sensing, 4e-3, 3, 0.01)
+    reads = np.array([s.clamp_force(1e4) for _ in range(20000)]) - 1e4
+    assert abs(reads.std() / 500.0 - 1.0) < 0.015        # 3/√(2n): the sampling error of σ

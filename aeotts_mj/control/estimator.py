@@ -653,7 +653,7 @@ class UKFEstimator(Estimator):
         c[19:22] = (self._kap * abs(wR), -self.N3, (self.T - self._c1) * self.z2)
         return c
 
-    def step(self, t, accel, omega, normal_loads, tug_brake_torques, scales, braking) -> Estimate:
+    def step(self, t, accel, omega, normal_loads, tug_brake_torques, scales, braking, readings=None) -> Estimate:
         """One control period: take its measurements and, every ``decimation`` calls, run the UKF.
 
         Parameters
@@ -673,6 +673,10 @@ class UKFEstimator(Estimator):
         braking : bool
             Whether the pilot's braking has begun. Not used: the aircraft's brake torque is
             unknown to the tug, and the tyre model covers free rolling and braking alike.
+        readings : interface.OnboardReadings, optional
+            The optional onboard sensors: the tug tyres' deflections (fused into the load
+            estimate, ``control/loads.py``) and the clamp load cell (the estimate's Ft is
+            then its reading).
 
         Returns
         -------
@@ -705,7 +709,11 @@ class UKFEstimator(Estimator):
         om_prev, N_prev = self._om_prev, self._N_prev
         if normal_loads is None:        # onboard: the loads from the last estimate's accelerations and force
             e = self.last
-            le = self._loads.step(e.a1, e.a2, e.Ft)
+            if readings is not None and readings.axle_deflection_m is not None:
+                df, dr = readings.axle_deflection_m
+                le = self._loads.step(e.a1, e.a2, e.Ft, deflection_front=df, deflection_rear=dr)
+            else:
+                le = self._loads.step(e.a1, e.a2, e.Ft)
             N1, N2, N3 = le.front, le.rear, le.main
         else:
             N1, N2, N3 = normal_loads
@@ -798,6 +806,16 @@ class UKFEstimator(Estimator):
         # the project's Ft is the world-horizontal force of the paper's Eqs. 1-2 (plant.Ft):
         # the filter's tug-axis state plus the pitch term δ = θ1·F_GF
         if self.onboard:
+            if readings is not None and readings.clamp_force_N is not None:
+                # a load cell measures the towing force: the controller gets its reading
+                # (the filter keeps its own state for the speeds and the loads)
+                Ft_meas = readings.clamp_force_N
+                self.last = est = Estimate(
+                    t=float(t), Ft=Ft_meas, v1=v1, v2=v2, x1=x1, x2=x2, F1=F1, F2=F2, F3=F3,
+                    a1=(-H_mean - self.F12) / self.m1, a2=(H_mean - F3) / self.m2, H=Ft_meas,
+                    Ft_axis=Ft_meas - delta, N1=N1, N2=N2, s1=self._s_hat[0], s2=self._s_hat[1],
+                    s_excited=self._s_excited)
+                return est
             est = Estimate(t=float(t), Ft=Ft + delta, v1=v1, v2=v2, x1=x1, x2=x2, F1=F1, F2=F2, F3=F3,
                            a1=(-H_mean - self.F12) / self.m1, a2=(H_mean - F3) / self.m2, H=Ft + delta,
                            Ft_axis=Ft, N1=N1, N2=N2, s1=self._s_hat[0], s2=self._s_hat[1],

@@ -48,7 +48,7 @@ from typing import Any, Callable, Mapping
 from aeotts_mj.core.params import ParamError, Params, longitudinal_masses
 
 __all__ = ["INTERFACE_VERSION", "SENSING_MODELS", "DEFAULT_SENSING", "RECORDED_DIAGNOSTICS",
-           "Estimate", "Oracle", "Measurements", "Command", "Controller", "Estimator",
+           "Estimate", "Oracle", "OnboardReadings", "Measurements", "Command", "Controller", "Estimator",
            "CommandError", "check_command", "load_controller", "controller_factory",
            "controller_label", "controller_file_label", "load_estimator", "estimator_factory",
            "EstimateError", "check_estimate", "longitudinal_masses"]
@@ -164,6 +164,23 @@ class Oracle:
 
     normal_loads_N: tuple[float, float, float]
     friction_scales: tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class OnboardReadings:
+    """The optional onboard sensors' readings of one period, given to an estimator whose
+    ``step`` takes a ``readings`` keyword (``onboard`` sensing, docs/sensing.md).
+
+    Attributes
+    ----------
+    axle_deflection_m : (float, float) or None
+        Radial deflections of the tug's front and rear tyres [m] (``sensing.axle_deflection``).
+    clamp_force_N : float or None
+        The clamp load cell's towing force [N] (``sensing.clamp_load_cell``).
+    """
+
+    axle_deflection_m: tuple[float, float] | None = None
+    clamp_force_N: float | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -488,6 +488,17 @@ class SensingParams:
     brake_pressure_noise_std: float = P(3.75e4, "Pa", "chosen: a brake-line pressure transducer of 0.25 % of "
                                         "its 150 bar full scale (industrial thin-film transducers: 0.1-0.5 % FS); "
                                         "onboard only", check="nonnegative", bounds=(0.0, 1.0e7))
+    axle_deflection: bool = P(False, "-", "chosen: displacement sensors on the tug's axles reading each tyre's "
+                              "radial deflection (its load through the tyre stiffness, Table 1 k1, k2), fused with "
+                              "the load model (control/loads.py); onboard only", check="bool")
+    deflection_noise_std: float = P(5.0e-4, "m", "chosen: 0.5 mm, a tyre-deflection measurement on a rolling "
+                                    "wheel (as load_estimator.deflection_std assumes)", check="nonnegative",
+                                    bounds=(0.0, 0.1))
+    clamp_load_cell: bool = P(False, "-", "chosen: a load cell in the clamp measuring the towing force on the nose "
+                              "wheel (TaxiBot-class tugs sense the nose-wheel forces); the estimate's Ft is then "
+                              "the reading; onboard only", check="bool")
+    load_cell_noise_std: float = P(500.0, "N", "chosen: 0.25 % of a 200 kN cell's full scale", check="nonnegative",
+                                   bounds=(0.0, 1.0e6))
     data_link: bool = P(False, "-", "chosen: a radio link that sends the aircraft's main-wheel speed and its "
                         "brake onset to the tug (off: a real tug has no access to the aircraft's brake data)",
                         check="bool")

@@ -1134,6 +1134,10 @@ class AnalyticPhysics:
         """The main tyre's spring load [N]."""
         return self.out["F_n"][2]
 
+    def clamp_force(self) -> float:
+        """The towing force on the nose wheel [N] (the model's world-horizontal Ft)."""
+        return float(self.out["Ft"])
+
     def record(self, columns: dict[str, np.ndarray], k: int) -> None:
         """Row ``k`` of the columns the analytic model has (same meaning as MuJoCo's).
 

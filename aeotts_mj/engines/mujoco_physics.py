@@ -131,6 +131,10 @@ class MujocoPhysics:
         """The main tyre's normal load [N]."""
         return self.plant.wheels[2].F_n
 
+    def clamp_force(self) -> float:
+        """The towing force on the nose wheel [N] (``plant.Ft``)."""
+        return float(self.plant.Ft)
+
     def record(self, columns: dict[str, np.ndarray], k: int) -> None:
         """Row ``k`` of the engine's columns (:meth:`.physics.Physics.record`).
 

@@ -89,6 +89,10 @@ class Physics(Protocol):
     def antiskid_load(self) -> float:
         """The main tyre's normal load [N] on which the anti-skid sets its target slip."""
 
+    def clamp_force(self) -> float:
+        """The towing force on the nose wheel, world-horizontal, > 0 when the tug pulls [N]
+        (the ``ft_N`` column; what a clamp load cell reads)."""
+
     def record(self, columns: dict[str, np.ndarray], k: int) -> None:
         """Write the engine's signals of the current state into row ``k`` of ``columns``.
 

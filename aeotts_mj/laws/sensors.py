@@ -159,6 +159,36 @@ class OnboardSensors:
         pf, pr = float(p_front + n[0]), float(p_rear + n[1])
         return (pf, pr), (self.gain * pf, self.gain * pr)
 
+    def deflections(self, loads: tuple[float, float], stiffness: tuple[float, float]) -> tuple[float, float] | None:
+        """The tug tyres' radial deflections [m] as the axle sensors read them, None without them.
+
+        The tyre is a linear radial spring (Table 1's k1, k2), so a deflection is its load
+        over the stiffness; the reading adds white noise σ_d.
+
+        Parameters
+        ----------
+        loads : (float, float)
+            The front and rear tyres' true normal loads [N].
+        stiffness : (float, float)
+            Their radial stiffnesses [N/m].
+        """
+        if not self.sp.axle_deflection:
+            return None
+        n = self.rng.normal(0.0, 1.0, 2) * self.sp.deflection_noise_std
+        return (float(loads[0] / stiffness[0] + n[0]), float(loads[1] / stiffness[1] + n[1]))
+
+    def clamp_force(self, force: float) -> float | None:
+        """The clamp load cell's reading of the towing force [N], None without one.
+
+        Parameters
+        ----------
+        force : float
+            The true towing force on the nose wheel [N].
+        """
+        if not self.sp.clamp_load_cell:
+            return None
+        return float(force + self.rng.normal() * self.sp.load_cell_noise_std)
+
     def main_wheel(self, omega_true: float) -> float:
         """The main wheel's spin rate [rad/s] as the data link delivers it, NaN without a link.
 

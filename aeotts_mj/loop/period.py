@@ -26,6 +26,7 @@ This module imports nothing of MuJoCo.
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from dataclasses import dataclass
@@ -33,7 +34,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from aeotts_mj.control.interface import (RECORDED_DIAGNOSTICS, CommandError, EstimateError, Measurements, Oracle,
+from aeotts_mj.control.interface import (RECORDED_DIAGNOSTICS, CommandError, EstimateError, Measurements,
+                                         OnboardReadings, Oracle,
                                          check_command, check_estimate)
 from aeotts_mj.core.errors import SimulationFailed
 from aeotts_mj.core.names import WHEELS
@@ -226,10 +228,17 @@ class ControlLoop:
         onb = detector = None
         t_link = math.inf
         t_known = onset if sensing == "oracle" else math.inf    # the onset as the tug knows it [s]
+        readings = None
+        # an estimator takes the optional onboard readings if its step has a `readings` keyword
+        try:
+            takes_readings = "readings" in inspect.signature(estimator.step).parameters
+        except (TypeError, ValueError):
+            takes_readings = False
         if sensing == "onboard":
             sg = params.sensing
             onb = OnboardSensors(sg, bp.tug_torque_gain, self.seed, period)
             known_loads, known_friction = sg.known_loads, sg.known_friction
+            stiffness = (params.tug.front_tire_stiffness, params.tug.rear_tire_stiffness)
             if sg.data_link:
                 t_link = onset + sg.link_latency
             else:
@@ -297,12 +306,19 @@ class ControlLoop:
                     t_known = t_link if t >= t_link else math.inf
                     if detector is not None:
                         t_known = detector.t_onset
+                    defl = onb.deflections(loads[:2], stiffness)
+                    lc = onb.clamp_force(ph.clamp_force())
+                    readings = OnboardReadings(defl, lc) if (defl is not None or lc is not None) else None
                 c3 = clock()
                 if tug_torque is None:
                     # estimate
                     try:
-                        est = check_estimate(estimator.step(t, (a1m, a2m), om, loads_in, tb_tug, scales_in,
-                                                            t >= t_known), who_est)
+                        if readings is not None and takes_readings:
+                            raw = estimator.step(t, (a1m, a2m), om, loads_in, tb_tug, scales_in, t >= t_known,
+                                                 readings=readings)
+                        else:
+                            raw = estimator.step(t, (a1m, a2m), om, loads_in, tb_tug, scales_in, t >= t_known)
+                        est = check_estimate(raw, who_est)
                     except EstimateError as exc:   # not an estimate: a failure of the run
                         failure, cause = str(exc), exc
                         k_last = k - 1
