@@ -22,16 +22,44 @@ def _write(path: Path, text: str) -> Path:
     return path
 
 
-@pytest.fixture(scope="module")
-def scheduler():
-    """A running local Dask cluster of 2 worker processes (the --scheduler route)."""
-    import logging
+SCHEDULER_START_S = 60.0
+"""Longest wait for the test scheduler to write its address file [s] (it starts in 2-5 s)."""
 
-    from distributed import LocalCluster
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=sweep.DASHBOARD_ADDRESS,
-                           silence_logs=logging.ERROR)
-    yield cluster.scheduler_address
-    cluster.close()
+
+@pytest.fixture(scope="module")
+def scheduler(tmp_path_factory):
+    """A running Dask scheduler with 2 worker processes (the --scheduler route), as separate
+    processes that are terminated at the end. (A LocalCluster owned by the test process
+    hung once in CI on its close, in distributed's LoopRunner.stop; terminating processes
+    cannot hang.)"""
+    import time
+
+    folder = tmp_path_factory.mktemp("dask")
+    info = folder / "scheduler.json"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                               "--port", "0", "--no-dashboard", "--scheduler-file", str(info)], **quiet)]
+    try:
+        t0 = time.monotonic()
+        while not info.exists() or not info.read_text(encoding="utf-8").strip():
+            if time.monotonic() - t0 > SCHEDULER_START_S or procs[0].poll() is not None:
+                pytest.fail("the test Dask scheduler did not start")
+            time.sleep(0.1)
+        time.sleep(0.2)                      # the file is written in one go; let it land
+        address = json.loads(info.read_text(encoding="utf-8"))["address"]
+        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file",
+                                       str(info), "--nworkers", "2", "--nthreads", "1", "--no-dashboard",
+                                       "--local-directory", str(folder)], **quiet))
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
 
 
 def _same(a, b) -> bool:
