@@ -2,7 +2,7 @@
 
 The whole study runs once per test session, from the command line (``study_run`` in
 tests/conftest.py: 72 short cases, 72 seed-spread cases, 30 cases of the class-C
-attribution, 90 of the brake-lag requirement, 100 of the estimator-requirement grid and 202
+attribution, 90 of the brake-lag requirement, 100 of the estimator-requirement grid and 277
 of the section on the oracle).
 """
 
@@ -362,8 +362,8 @@ def test_oracle_tasks_do_not_run_a_case_twice(paper):
     """The section's own cases: the headline row (``oracle`` on the study's base, whose
     sensing is the paper's) leaves out the seed spread's methods and the tables' ``none``
     in the paper's three conditions; every other case runs once. Counted independently:
-    (none + 3 methods) × 5 conditions × 5 seeds × 2 models, plus opt-fuzzy × 5 × 5 × 2
-    attribution rows, less 3 methods × 3 conditions × 5 seeds and ``none`` × 3 conditions
+    (none + 3 methods) × 5 conditions × 5 seeds × 2 models, plus opt-fuzzy × 5 × 5 × 5
+    attribution and sensor rows, less 3 methods × 3 conditions × 5 seeds and ``none`` × 3 conditions
     at the tables' seed."""
     from aeotts_mj.core.params import CONDITIONS, apply_overrides
     assert study.oracle_reused(paper) == "oracle"
@@ -371,7 +371,9 @@ def test_oracle_tasks_do_not_run_a_case_twice(paper):
     keys = [(t[1].name, t[2], t[3], t[4]) for t in tasks]
     assert len(set(keys)) == len(keys)
     n_seeds, n_cond = len(study.SPREAD_SEEDS), len(CONDITIONS)
-    assert len(tasks) == 4 * n_cond * n_seeds * 2 + n_cond * n_seeds * 2 - 3 * 3 * n_seeds - 3
+    n_single = len(study.ORACLE_ATTRIBUTION) + len(study.ONBOARD_SENSORS)    # the opt-fuzzy-only rows (2 + 3)
+    assert n_single == 5
+    assert len(tasks) == 4 * n_cond * n_seeds * 2 + n_cond * n_seeds * n_single - 3 * 3 * n_seeds - 3
     oracle = f"{study.HEADLINE}+sensing-oracle"
     assert not [k for k in keys if k[0] == oracle and k[1] in study.PAPER_CONDITIONS
                 and (k[2] in study.METHODS or k[3] == 1)]
@@ -466,6 +468,13 @@ def test_oracle_medians_ratios_and_verdicts_follow_from_the_seeds(summary):
                 assert a["gap_recovered"][lb] == pytest.approx((p["onboard"] - p[lb]) / (p["onboard"] - p["oracle"]),
                                                                rel=1e-12)
             assert a["reaches_ratio_target"][lb] == (p[lb] / p["oracle"] <= 1.5)
+        assert set(a["sensor_gap_recovered"]) == set(study.ONBOARD_SENSORS)
+        for lb in study.ONBOARD_SENSORS:          # the real sensors' rows, recomputed the same way
+            assert p[lb] == opt["sensing"][lb]["median"]["peak_nlg_force_N"]
+            if p["onboard"] > p["oracle"]:
+                assert a["sensor_gap_recovered"][lb] == pytest.approx(
+                    (p["onboard"] - p[lb]) / (p["onboard"] - p["oracle"]), rel=1e-12)
+            assert a["sensor_reaches_ratio_target"][lb] == (p[lb] / p["oracle"] <= 1.5)
     assert od["targets_met"] == all(t["within_ratio"] and t["within_unbraked_share"]
                                     and t["est_within_target"]["onboard"] for t in od["targets"].values())
 

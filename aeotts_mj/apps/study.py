@@ -74,7 +74,8 @@ __all__ = [
     "absolute_spec", "user_controllers", "user_tasks", "CaseResult", "free_folder", "reproduce",
     "summarise", "RANKING_METRICS", "ranking", "user_seed_spread", "seed_spread",
     "class_c_attribution", "brake_lag_requirement", "estimator_requirement", "ORACLE_CONDITIONS",
-    "ORACLE_CONTROLLERS", "SENSING_ROWS", "SENSING_MODELS", "ORACLE_ATTRIBUTION", "ATTRIBUTION_CONTROLLER",
+    "ORACLE_CONTROLLERS", "SENSING_ROWS", "SENSING_MODELS", "ORACLE_ATTRIBUTION", "ONBOARD_SENSORS",
+    "ATTRIBUTION_CONTROLLER",
     "ONBOARD_PEAK_RATIO_TARGET", "UNBRAKED_SHARE_TARGET", "ORACLE_METRICS", "oracle_variants", "oracle_reused",
     "oracle_controllers", "oracle_tasks", "oracle_cases", "oracle_dependence", "write_outputs",
     "report_markdown",
@@ -279,15 +280,24 @@ three (:data:`PAPER_CONDITIONS`) and the two whose friction changes along the ru
 ORACLE_CONTROLLERS = ("none",) + METHODS
 """Controllers of that section: the paper's three methods and the unbraked tug (``none``,
 the reference of issue 18's "at most a third of the unbraked tug's")."""
+_NO_SENSORS = {"known_loads": False, "known_friction": False, "axle_deflection": False, "clamp_load_cell": False,
+               "data_link": False}
+"""Every switch a row of :data:`SENSING_ROWS` is about, off."""
 SENSING_ROWS = (
-    ("oracle", {"model": "oracle", "known_loads": False, "known_friction": False},
+    ("oracle", {"model": "oracle", **_NO_SENSORS},
      "the paper's assumption: the true tyre loads, surface friction and brake onset"),
-    ("onboard", {"model": "onboard", "known_loads": False, "known_friction": False},
+    ("onboard", {"model": "onboard", **_NO_SENSORS},
      "only what the tug measures: loads, friction and onset estimated on the tug"),
-    ("onboard+known-loads", {"model": "onboard", "known_loads": True, "known_friction": False},
+    ("onboard+known-loads", {"model": "onboard", **_NO_SENSORS, "known_loads": True},
      "onboard, but the estimator is given the plant's tyre loads (what axle-load sensing is worth)"),
-    ("onboard+known-friction", {"model": "onboard", "known_loads": False, "known_friction": True},
+    ("onboard+known-friction", {"model": "onboard", **_NO_SENSORS, "known_friction": True},
      "onboard, but the estimator is given the plant's surface friction (what a known μ is worth)"),
+    ("onboard+axle-deflection", {"model": "onboard", **_NO_SENSORS, "axle_deflection": True},
+     "onboard with tyre-deflection sensors on the tug's axles (a real sensor for the loads)"),
+    ("onboard+load-cell", {"model": "onboard", **_NO_SENSORS, "clamp_load_cell": True},
+     "onboard with a load cell in the clamp (the towing force measured, not estimated)"),
+    ("onboard+data-link", {"model": "onboard", **_NO_SENSORS, "data_link": True},
+     "onboard with a data link from the aircraft (main-wheel speed and brake onset, with latency)"),
 )
 """``(label, sensing overrides, what it is)`` of the section on the oracle
 (``SensingParams``, docs/sensing.md). Each sets every field it is about, so that a row
@@ -296,6 +306,9 @@ SENSING_MODELS = ("oracle", "onboard")
 """The rows of :data:`SENSING_ROWS` run with every controller of :data:`ORACLE_CONTROLLERS`."""
 ORACLE_ATTRIBUTION = ("onboard+known-loads", "onboard+known-friction")
 """The attribution rows of :data:`SENSING_ROWS`, run with :data:`ATTRIBUTION_CONTROLLER` only."""
+ONBOARD_SENSORS = ("onboard+axle-deflection", "onboard+load-cell", "onboard+data-link")
+"""The rows of :data:`SENSING_ROWS` with one of the optional onboard sensors, run with
+:data:`ATTRIBUTION_CONTROLLER` only: what a real sensor recovers of the gap."""
 ATTRIBUTION_CONTROLLER = "opt-fuzzy"
 """The method of the attribution rows: the paper's proposed one, whose targets issue 18 sets."""
 ONBOARD_PEAK_RATIO_TARGET = 1.5
@@ -1325,6 +1338,10 @@ def oracle_dependence(cases: dict[tuple[str, str, str, int], dict], reused: str 
                                             for lb in ORACLE_ATTRIBUTION},
                           "reaches_ratio_target": {lb: bool(_ratio(peak[lb], o) <= ONBOARD_PEAK_RATIO_TARGET)
                                                    for lb in ORACLE_ATTRIBUTION},
+                          "sensor_gap_recovered": {lb: (b - peak[lb]) / gap if gap > 0 else math.nan
+                                                   for lb in ONBOARD_SENSORS},
+                          "sensor_reaches_ratio_target": {lb: bool(_ratio(peak[lb], o) <= ONBOARD_PEAK_RATIO_TARGET)
+                                                          for lb in ONBOARD_SENSORS},
                           "est_error_max_pct": {lb: cells[lb]["est_error_max_pct"] for lb in labels}}
     return {"variant": HEADLINE, "seeds": list(SPREAD_SEEDS), "conditions": list(ORACLE_CONDITIONS),
             "controllers": list(ORACLE_CONTROLLERS), "attribution_controller": ATTRIBUTION_CONTROLLER,
@@ -1415,6 +1432,17 @@ def _oracle_markdown(od: dict[str, Any]) -> list[str]:
         a = od["attribution"][c]
         L.append(f"| {c} | " + " | ".join(_num(a["peak_median_N"][lb] / 1e3, ".1f") for lb in labels) + " | "
                  + " / ".join(_num(100.0 * a["gap_recovered"][lb], ".0f") for lb in ORACLE_ATTRIBUTION) + " |")
+    if all("sensor_gap_recovered" in od["attribution"][c] for c in conds):
+        sensors = list(od["attribution"][conds[0]]["sensor_gap_recovered"])
+        L += ["", f"Real sensors, {opt}: the share of the onboard excess over the oracle each optional onboard "
+              f"sensor recovers, and whether it brings the median peak within {tg['peak_ratio_max']:g} × the "
+              "oracle's.", "",
+              "| condition | " + " | ".join(sensors) + " |", "|---|" + "---|" * len(sensors)]
+        for c in conds:
+            a = od["attribution"][c]
+            L.append(f"| {c} | " + " | ".join(
+                _yes(a["sensor_reaches_ratio_target"][lb], _num(100.0 * a["sensor_gap_recovered"][lb], ".0f") + " %")
+                for lb in sensors) + " |")
     L += [""] + _oracle_sentences(od) + [""]
     return L
 
