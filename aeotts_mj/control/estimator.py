@@ -1002,6 +1002,50 @@ def _tyre_mean(c, v2):  # pragma: no cover (runs compiled)
     return m_N3 * (s0 * zbar + s1 * (zT - z0) / T + s2 * vr), zT
 
 
+def _sigma_points(lam_n, P, x, L, sig):  # pragma: no cover (runs compiled)
+    """Merwe's sigma points of (x, P) into ``sig``: x, then x ± the columns of the lower
+    Cholesky factor L of (λ + n)·P (filterpy's order), with ``L`` a zeroed work array.
+
+    Parameters
+    ----------
+    lam_n : float
+        λ + n of the sigma points [-].
+    P : ndarray, shape (n, n)
+        The covariance.
+    x : ndarray, shape (n,)
+        The mean.
+    L : ndarray, shape (n, n)
+        Work space for the factor, zero above the diagonal.
+    sig : ndarray, shape (2n + 1, n)
+        The sigma points, written.
+
+    Returns
+    -------
+    int
+        1 if (λ + n)·P is not positive definite (``KERNEL_CHOLESKY``), else 0.
+    """
+    n = x.shape[0]
+    for j in range(n):
+        s = lam_n * P[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return 1
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            t = lam_n * P[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+    for j in range(n):
+        sig[0, j] = x[j]
+        for k in range(n):
+            sig[1 + k, j] = x[j] + L[j, k]
+            sig[1 + n + k, j] = x[j] - L[j, k]
+    return 0
+
+
 def _ukf_kernel(x, P, Q, R, z, Wm, Wc, A, b, c, y_out, S_out, var_out):  # pragma: no cover (runs compiled)
     """One UKF step, predict and update, of ``BatchedUKF`` in one compiled call.
 
@@ -1035,24 +1079,8 @@ def _ukf_kernel(x, P, Q, R, z, Wm, Wc, A, b, c, y_out, S_out, var_out):  # pragm
     xm = np.empty(n)
     Pp = np.empty((n, n))
     # ---- sigma points of (x, P)
-    for j in range(n):
-        s = lam_n * P[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return 1
-        d = math.sqrt(s)
-        L[j, j] = d
-        for i in range(j + 1, n):
-            t = lam_n * P[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / d
-    for j in range(n):
-        sig[0, j] = x[j]
-        for k in range(n):
-            sig[1 + k, j] = x[j] + L[j, k]
-            sig[1 + n + k, j] = x[j] - L[j, k]
+    if _sigma_points(lam_n, P, x, L, sig):
+        return 1
     # ---- process model and the prior
     for i in range(m):
         for r in range(n):
@@ -1073,24 +1101,8 @@ def _ukf_kernel(x, P, Q, R, z, Wm, Wc, A, b, c, y_out, S_out, var_out):  # pragm
             Pp[r, q] = acc + Q[r, q]
     # ---- the prior re-sampled (filterpy's predict does so)
     L[:, :] = 0.0
-    for j in range(n):
-        s = lam_n * Pp[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return 1
-        d = math.sqrt(s)
-        L[j, j] = d
-        for i in range(j + 1, n):
-            t = lam_n * Pp[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / d
-    for j in range(n):
-        sig[0, j] = xm[j]
-        for k in range(n):
-            sig[1 + k, j] = xm[j] + L[j, k]
-            sig[1 + n + k, j] = xm[j] - L[j, k]
+    if _sigma_points(lam_n, Pp, xm, L, sig):
+        return 1
     # ---- measurement model (6) with the tyre model (3) at each point
     hF, hv, h0, F12, m1, m2, shift = c[1], c[2], c[3], c[4], c[5], c[6], c[7]
     hz = np.empty((m, 2))
@@ -1234,7 +1246,7 @@ def _compiled_kernel():
         fn = jit.compile_kernel("UKF", _ukf_kernel,
                                 (np.zeros(5), Pd, Pd, np.eye(2), np.zeros(2), np.full(11, 0.1),
                                  np.full(11, 0.1), Pd, np.zeros(5), c, np.zeros(2), np.zeros((2, 2)),
-                                 np.zeros(1)), jitable=(_tyre_mean,))
+                                 np.zeros(1)), jitable=(_tyre_mean, _sigma_points))
         tyre = jit.compile_kernel("UKF tyre model", _tyre_mean, (c, 0.5)) if fn is not None else None
         _KERNEL[0], _TYRE[0] = (fn, tyre) if tyre is not None else (False, None)
     return _KERNEL[0] or None
