@@ -277,37 +277,39 @@ def cmd_terrain_check(args) -> int:
     return EXIT_OK
 
 
+def _user_class(args, spec: str, loader):
+    """The class of a user's ``spec`` (``path/to/file.py:ClassName`` or
+    ``package.module:ClassName``) loaded now by ``loader`` (``interface.load_controller`` or
+    ``load_estimator``): a missing file, module, class or ``step`` is a ParamError, exit 2,
+    with the user's traceback under ``--debug``."""
+    try:
+        return loader(spec)
+    except ParamError as exc:
+        _debug_traceback(args, exc.__cause__)
+        raise
+
+
 def _user_controller(args):
     """``args.controller`` as ``Simulation`` takes it: a built-in name, or the class of a
-    user's ``path/to/file.py:ClassName`` / ``package.module:ClassName`` (loaded now: a
-    missing file, module, class or ``step`` is a ParamError, exit 2). Sets
-    ``args.controller_label``, the name in the output file names."""
+    user's controller (:func:`_user_class`). Sets ``args.controller_label``, the name in
+    the output file names."""
     from aeotts_mj.control.interface import controller_file_label, load_controller
     if ":" not in args.controller:
         args.controller_label = args.controller
         return args.controller
-    try:
-        cls = load_controller(args.controller)
-    except ParamError as exc:
-        _debug_traceback(args, exc.__cause__)
-        raise
+    cls = _user_class(args, args.controller, load_controller)
     args.controller_label = controller_file_label(cls)
     return cls
 
 
 def _user_estimator(args):
-    """The class of ``args.estimator`` (``path/to/file.py:ClassName`` or
-    ``package.module:ClassName``, loaded now: a ParamError, exit 2, if it cannot be), or None
-    for the UKF. Sets ``args.estimator_label``, its part of the output file names."""
+    """The class of ``args.estimator`` (:func:`_user_class`), or None for the UKF. Sets
+    ``args.estimator_label``, its part of the output file names."""
     from aeotts_mj.control.interface import controller_file_label, load_estimator
     args.estimator_label = None
     if not getattr(args, "estimator", None):
         return None
-    try:
-        cls = load_estimator(args.estimator)
-    except ParamError as exc:
-        _debug_traceback(args, exc.__cause__)
-        raise
+    cls = _user_class(args, args.estimator, load_estimator)
     args.estimator_label = controller_file_label(cls)
     return cls
 
