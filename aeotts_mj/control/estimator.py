@@ -715,8 +715,10 @@ class UKFEstimator(Estimator):
             else:
                 le = self._loads.step(e.a1, e.a2, e.Ft)
             N1, N2, N3 = le.front, le.rear, le.main
+            sN = (math.sqrt(le.front_var), math.sqrt(le.rear_var))
         else:
             N1, N2, N3 = normal_loads
+            sN = (0.0, 0.0)             # the loads are given (the oracle's, or sensing.known_loads)
         given_scales = scales is not None
         if scales is None:              # onboard: the surface under the tug from its friction estimates
             s1, s2 = self._s_hat
@@ -728,8 +730,8 @@ class UKFEstimator(Estimator):
         F1, var1 = self._tug_force(Tb1, omega[0], om_prev[0], 0.5 * (N1 + N_prev[0]), v1_prior, scales[0])
         F2, var2 = self._tug_force(Tb2, omega[1], om_prev[1], 0.5 * (N2 + N_prev[1]), v1_prior, scales[1])
         if self.onboard:                # the friction of the tug's tyres, from this step's wheel equations
-            fe1 = self._fric[0].step(max(Tb1, 0.0), omega[0], v1_prior, 0.5 * (N1 + N_prev[0]))
-            fe2 = self._fric[1].step(max(Tb2, 0.0), omega[1], v1_prior, 0.5 * (N2 + N_prev[1]))
+            fe1 = self._fric[0].step(max(Tb1, 0.0), omega[0], v1_prior, 0.5 * (N1 + N_prev[0]), sN[0])
+            fe2 = self._fric[1].step(max(Tb2, 0.0), omega[1], v1_prior, 0.5 * (N2 + N_prev[1]), sN[1])
             self._s_hat = (fe1.scale, fe2.scale) if not given_scales else (scales[0], scales[1])
             self._s_excited = fe1.excited or fe2.excited
         theta = ((N1 - self._N10) / self._k1 - (N2 - self._N20) / self._k2) / self._wheelbase
