@@ -730,8 +730,12 @@ class UKFEstimator(Estimator):
         F1, var1 = self._tug_force(Tb1, omega[0], om_prev[0], 0.5 * (N1 + N_prev[0]), v1_prior, scales[0])
         F2, var2 = self._tug_force(Tb2, omega[1], om_prev[1], 0.5 * (N2 + N_prev[1]), v1_prior, scales[1])
         if self.onboard:                # the friction of the tug's tyres, from this step's wheel equations
-            fe1 = self._fric[0].step(max(Tb1, 0.0), omega[0], v1_prior, 0.5 * (N1 + N_prev[0]), sN[0])
-            fe2 = self._fric[1].step(max(Tb2, 0.0), omega[1], v1_prior, 0.5 * (N2 + N_prev[1]), sN[1])
+            # the tug's mean speed over the step, the time base of the mean spin ω̄ the slip is
+            # formed with (v1_prior is the speed at the step's start: at 3 m/s² that is
+            # 15 mm/s, a slip bias of +0.002 at 7 m/s against slips of 0.005-0.02)
+            v1_mean = v1_prior + 0.5 * z1 * T
+            fe1 = self._fric[0].step(max(Tb1, 0.0), omega[0], v1_mean, 0.5 * (N1 + N_prev[0]), sN[0])
+            fe2 = self._fric[1].step(max(Tb2, 0.0), omega[1], v1_mean, 0.5 * (N2 + N_prev[1]), sN[1])
             self._s_hat = (fe1.scale, fe2.scale) if not given_scales else (scales[0], scales[1])
             self._s_excited = fe1.excited or fe2.excited
         theta = ((N1 - self._N10) / self._k1 - (N2 - self._N20) / self._k2) / self._wheelbase
