@@ -155,6 +155,39 @@ def test_axle_deflection_sensors_bring_the_load_estimate_to_the_plant():
         assert rms1 < 5e3 and rms1 < 0.3 * rms0, (w, rms0, rms1)
 
 
+SLIP_BIAS_TOL = 1.0e-3
+"""Largest mean error of the friction estimator's measured slip against the plant's mean slip
+over the same step [-]: measured -3e-5 (std 1.0e-3 per step over ~250 steps, so the mean's
+own noise is 6e-5); the slip formed with the speed at the step's start instead of its mean
+was off by +3.3e-3 at 3 m/s², against slips of 0.005-0.02."""
+
+
+@pytest.mark.slow
+def test_friction_estimator_slip_is_unbiased_in_the_loop(monkeypatch):
+    """The slip the friction estimator forms from the sensed wheel spin and the UKF's speed
+    is the plant's mean slip of the step, without bias (SLIP_BIAS_TOL), on a braking stop
+    with the deflection sensors (opt-fuzzy, standard, seed 1)."""
+    from aeotts_mj.control import friction
+    seen = []
+    step = friction.FrictionEstimator.step
+
+    def spy(self, *a, **k):
+        e = step(self, *a, **k)
+        seen.append((id(self), e.slip))
+        return e
+    monkeypatch.setattr(friction.FrictionEstimator, "step", spy)
+    r = Simulation(_onboard(axle_deflection=True), "standard", "opt-fuzzy", 1).run(3.0)
+    c = r.columns
+    first = seen[0][0]
+    lam = np.array([s for i, s in seen if i == first])       # the front wheel's, one per step
+    n = min(len(lam), len(c["time_s"]) - 1)
+    true = 0.5 * (c["tug_front_slip"][1:n + 1] + c["tug_front_slip"][:n])
+    use = (c["time_s"][1:n + 1] > r.brake_onset_s + 0.2) & (c["tug_speed_mps"][1:n + 1] > 3.0) & np.isfinite(lam[:n])
+    assert use.sum() > 100
+    bias = float(np.mean(lam[:n][use] - true[use]))
+    assert abs(bias) < SLIP_BIAS_TOL, bias
+
+
 def test_clamp_load_cell_is_the_estimate_s_towing_force():
     """With the load cell the estimate's Ft is its reading: the plant's towing force plus
     white noise of σ = load_cell_noise_std (here 0, so equal to the plant's to rounding)."""
