@@ -297,14 +297,14 @@ def test_control_params_reach_the_controller(tmp_path):
                  "ft_rate_gain = 0.1\nft_rate_filter = 0.05\nadhesion_margin = 0.9\nslip_speed_floor = 1.0\n"
                  "slip_control_min_speed = 4.0\nslip_filter_tau = 0.0\nfuzzy_kd_td = 0.25\n"
                  "fuzzy_load_scale_max = 3\nfuzzy_e_max = 0.1\nfuzzy_ec_max = 4.0\nfuzzy_qp = 0.1\n"
-                 "fuzzy_qi = 0.2\nfuzzy_qd = 0.3\n")
+                 "fuzzy_qi = 0.2\nfuzzy_qd = 0.3\nfriction_probe_share = 0.6\n")
     p = load_params(f)
     g = tune.load_gains()
     ctl = C.FollowUpController("opt-fuzzy", p, PERIOD, gains=g)
     corr = ctl.correction
     assert (corr.k_p, corr.k_i, corr.k_d, corr.limit) == (0.25, 2.0, 0.1, 1e4)
     assert corr.alpha == 1.0 - math.exp(-PERIOD / 0.05)
-    assert (ctl.margin, ctl.v_lo, ctl.v_hi) == (0.9, 1.0, 4.0)
+    assert (ctl.margin, ctl.v_lo, ctl.v_hi, ctl.probe_share) == (0.9, 1.0, 4.0, 0.6)
     kp, ki = g["kp"], g["ki"]
     kd = kp * 0.25 * g["ultimate_period_s"]
     for lp in ctl.loops:
@@ -526,3 +526,35 @@ def test_every_controller_far_below_none_other_conditions(condition):
         # measured: wet 5–7 % of none's peak, class C 21–23 % (the rough runway excites the clamp)
         assert m["peak_nlg_force_N"] < 0.35 * ref["peak_nlg_force_N"]
         assert m["rms_nlg_force_N"] < 0.2 * ref["rms_nlg_force_N"]
+
+
+def test_friction_probe_moves_force_to_the_rear_axle_only_onboard():
+    """control.friction_probe_share: under onboard sensing the rear axle takes at least that
+    share of the required force (within its adhesion limit), the total unchanged; under the
+    oracle, and with the share at 0, the optimized split is untouched. Exact arithmetic
+    (rel 1e-12): the probe is a clip of the split, no model in between."""
+    import dataclasses
+    from aeotts_mj.control.interface import Measurements
+    share = 0.7
+    probed = dataclasses.replace(PARAMS, control=dataclasses.replace(PARAMS.control, friction_probe_share=share))
+    plain = tune.make_tuned_controller("opt-fuzzy", PARAMS, PERIOD)
+    ctl = tune.make_tuned_controller("opt-fuzzy", probed, PERIOD)
+    # the oracle: nothing to learn, the split is the optimized one
+    _, _, a = _step(plain, _ci())
+    _, _, b = _step(ctl, _ci())
+    assert b["forces"] == a["forces"]
+    # onboard: the estimate's loads and (conservative) surface scales
+    m = _ci()
+    est = SimpleNamespace(**vars(m.estimate), N1=1.9e5, N2=1.2e5, s1=0.73, s2=0.73)
+    mo = Measurements(t=m.t, t_onset=m.t_onset, estimate=est, omega_meas=m.omega_meas,
+                      brake_pressure_Pa=m.brake_pressure_Pa, brake_torque_Nm=m.brake_torque_Nm,
+                      speed_meas=m.speed_meas, oracle=None, sensing="onboard")
+    plain.reset()
+    ctl.reset()
+    _, _, a = _step(plain, mo)
+    _, _, b = _step(ctl, mo)
+    F_tol = b["required_force"]
+    assert a["forces"][1] < share * F_tol                          # the ideal split gives the rear less
+    assert b["forces"][1] == pytest.approx(share * F_tol, rel=1e-12)
+    assert sum(b["forces"]) == pytest.approx(F_tol, rel=1e-12)
+    assert b["slip_targets"][1] > a["slip_targets"][1] and b["slip_targets"][0] < a["slip_targets"][0]

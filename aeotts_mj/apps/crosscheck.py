@@ -54,6 +54,7 @@ from aeotts_mj.engines.plant import Plant
 from aeotts_mj.core.presets import preset
 
 __all__ = [
+    "ONBOARD_MEASURES",
     "SIGNALS", "SLIP_MIN_SPEED", "PRESCRIBED_CASES", "TOLERANCES", "compare_signal", "run_mujoco",
     "compare_results", "mujoco_slip_split", "crosscheck", "statics_check", "paper_static_loads",
     "VERTICAL_JOINTS", "frequencies", "PASSIVE_SIGNALS", "dominant_frequency", "passive_runs",
@@ -80,6 +81,12 @@ SIGNALS = {
     "aircraft_pitch": "aircraft_pitch_rad",
 }
 """Compared signals: report name → ``result.COLUMNS`` name."""
+
+ONBOARD_MEASURES = ("mu_convergence_time_s", "mu_excited_pct", "mu_est_error_pct", "load_est_rmse_N",
+                    "onset_detect_delay_s")
+"""The measures of the onboard estimates (``core.result.onboard_metrics``) reported for both
+engines under ``sensing.model = onboard`` (issue 18's friction-convergence target is stated
+for MuJoCo and for the analytic model)."""
 
 SLIP_SIGNALS = {"tug_front_slip": "tug_speed_mps", "tug_rear_slip": "tug_speed_mps", "main_slip": "aircraft_speed_mps"}
 SLIP_MIN_SPEED = 1.0
@@ -249,8 +256,11 @@ def compare_results(ra, rm) -> dict[str, Any]:
         va, vm = ma.get(key, math.nan), mm.get(key, math.nan)
         summary[key] = {"analytic": va, "mujoco": vm,
                         "rel_diff": (va - vm) / vm if vm not in (0, None) and math.isfinite(vm) else math.nan}
-    return {"signals": signals, "summary": summary, "n_samples_compared": int(np.sum(win)),
-            "stopped": {"analytic": bool(ra.stopped), "mujoco": bool(rm.stopped)}}
+    out = {"signals": signals, "summary": summary, "n_samples_compared": int(np.sum(win)),
+           "stopped": {"analytic": bool(ra.stopped), "mujoco": bool(rm.stopped)}}
+    if mm.get("sensing_model") == "onboard":       # the onboard estimates' measures, of each engine
+        out["onboard"] = {key: {"analytic": ma.get(key), "mujoco": mm.get(key)} for key in ONBOARD_MEASURES}
+    return out
 
 
 def mujoco_slip_split(rm, timestep: float, R: float) -> dict[str, float]:
@@ -338,7 +348,8 @@ def crosscheck(condition: str = "standard", controller: str = "none", seed: int 
     dict
         ``case`` (inputs), ``signals`` (per signal: peaks, RMS, peak difference, nrmse,
         nrmse_range), ``summary`` (braking distance, stop time, NLG peak and RMS of each
-        model, relative differences), ``checks`` (the :data:`TOLERANCES` applied),
+        model, relative differences), under onboard sensing ``onboard`` (each engine's
+        :data:`ONBOARD_MEASURES`), ``checks`` (the :data:`TOLERANCES` applied),
         ``mujoco_slip_split`` (:func:`mujoco_slip_split`), ``run_time_s`` (wall time of each model),
         ``analytic_solver`` (function evaluations, Jacobians, LU decompositions),
         ``normalisation`` (a sentence), ``mujoco_force_lag_s``, optionally ``paper_literal``.

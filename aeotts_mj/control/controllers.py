@@ -85,6 +85,24 @@ line. When the ideal point is feasible (the usual case on a uniform
 surface, since μ*_1 = μ*_2 there) it is the solution: both wheels then run at the same
 slip.
 
+Friction probe (onboard sensing only, off by default)
+----------------------------------------------------
+Follow-up braking asks the tug's tyres for 20–45 % of their dry peak, below the bend of the
+curve, where the surface scale is not observable (``control/friction.py``): the friction
+estimate stays on its conservative prior. ``ControlParams.friction_probe_share`` = ρ > 0
+makes the rear axle (the lighter one while the aircraft's load transfer is small, so a
+given force is a larger μ) take at least ρ·F_tol, within its adhesion limit on the
+estimated surface::
+
+    F2' = max(F2, min(ρ·F_tol, F2,max)),    F1' = F_tol − F2'
+
+The total, and so the towing force's demand, is unchanged; the two target slips follow the
+new split. It breaks the optimized distribution's locking order (front no later than rear)
+on purpose, inside the adhesion margin η; it is not applied under the oracle (nothing to
+learn). Measured in docs/sensing.md (MuJoCo and the analytic model, with the tyre-deflection
+sensors: without a load measurement μ = F/N is uncertain by the load estimate's 10–15 %,
+more than any probe can resolve).
+
 Target slip
 -----------
 ``tire.inverse_slip`` on the stable branch of the steady lumped curve at the estimated
@@ -694,6 +712,7 @@ class FollowUpController(Controller):
             ft_correction = bool(c.ft_correction)
         self.correction = FtCorrection.from_params(period, c) if ft_correction else None
         self.margin = float(c.adhesion_margin)
+        self.probe_share = float(c.friction_probe_share)
         self.tp = params.tug_tire
         self.R = float(params.tug.wheel_radius)
         self.p_per_N = self.R / float(params.brakes.tug_torque_gain)   # holding pressure per N of tyre force
@@ -765,6 +784,9 @@ class FollowUpController(Controller):
                 F1, F2 = distribute_average(F_tol)
             lam1, sat1 = tire_mod.inverse_slip(F1, F_N1, v, tp, s1)
             lam2, sat2 = tire_mod.inverse_slip(F2, F_N2, v, tp, s2)
+        if self.probe_share > 0.0 and oracle is None:    # the friction probe (module docstring)
+            F1, F2, lam1, sat1, lam2, sat2 = self._probe(F_tol, F1, F2, lam1, sat1, lam2, sat2, F_N1, F_N2,
+                                                         v, s1, s2)
         # weight of the slip loop: 1 above v_hi, 0 below v_lo (then the holding torque alone)
         v_lo = self.v_lo
         if v >= self.v_hi:
@@ -794,6 +816,23 @@ class FollowUpController(Controller):
         return Command(p1, p2, {"slip_target_front": float(lam1), "slip_target_rear": float(lam2),
                                 "required_force_N": F_tol})
 
+
+    def _probe(self, F_tol, F1, F2, lam1, sat1, lam2, sat2, F_N1, F_N2, v, s1, s2):
+        """The friction probe: the rear axle takes at least ``probe_share``·F_tol, within its limit.
+
+        F2' = max(F2, min(share·F_tol, F2,max)), F1' = F_tol − F2' (the total is unchanged);
+        the target slips are recomputed for the new split. Returns the distribution's six
+        outputs (F1, F2, λ1*, saturated1, λ2*, saturated2), unchanged if F2 is already larger.
+        """
+        tp = self.tp
+        _, F2_max, _, _ = adhesion_limits(v, F_N1, F_N2, s1, s2, tp, self.margin)
+        F2p = min(self.probe_share * F_tol, F2_max)
+        if not F2p > F2:
+            return F1, F2, lam1, sat1, lam2, sat2
+        F1, F2 = F_tol - F2p, F2p
+        lam1, sat1 = tire_mod.inverse_slip(F1, F_N1, v, tp, s1)
+        lam2, sat2 = tire_mod.inverse_slip(F2, F_N2, v, tp, s2)
+        return F1, F2, lam1, sat1, lam2, sat2
 
 # ------------------------------------------------ compiled distribution and slips
 _K_NAMES = ("sigma0", "sigma2", "mu_c", "dmu", "v_s", "psi", "kappa", "v_eps", "g_floor",

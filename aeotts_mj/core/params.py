@@ -645,6 +645,12 @@ class ControlParams:
                                "steady curve is flat and the slip loop's gain ∂λ/∂p grows without bound (a "
                                "target at λ* is on the edge of wheel lock); 5 % of force costs little braking",
                                symbol="η", check="fraction_positive", bounds=(0.0, 1.0))
+    friction_probe_share: float = P(0.0, "-", "chosen: 0 (off). Under onboard sensing, the share of the required "
+                                    "force the rear axle takes at least (within its adhesion limit on the estimated "
+                                    "surface), so that its tyre works near the bend of its curve where the friction "
+                                    "estimate is excited (control/controllers.py, 'Friction probe'). It breaks the "
+                                    "optimized distribution's locking order (front no later than rear) on purpose; "
+                                    "measured effect in docs/sensing.md", check="fraction", bounds=(0.0, 1.0))
     slip_speed_floor: float = P(1.5, "m/s", "chosen: the measured slip is (v̂ − ω·R1)/max(v̂, v_floor), finite "
                                 "at standstill; below it the brake command is the holding torque of the "
                                 "demanded force alone, p = F_i·R1/G_T", symbol="v_floor")
