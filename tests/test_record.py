@@ -35,6 +35,16 @@ from aeotts_mj.loop.simulation import Simulation
 DURATION_S = 3.0
 ESTIMATE_SERIES = {"/signals/nlg_force_N/est", "/signals/speed_mps/tug_est", "/signals/speed_mps/aircraft_est",
                    "/signals/distance_m/tug_est", "/signals/distance_m/aircraft_est"}
+ONBOARD_COLUMNS = ("tug_front_load_est_N", "tug_rear_load_est_N", "tug_front_scale_est", "tug_rear_scale_est",
+                   "friction_excited", "tug_front_mu_peak", "tug_front_mu_peak_est", "tug_rear_mu_peak",
+                   "tug_rear_mu_peak_est")
+"""The columns only ``onboard`` sensing fills (core/result.py, loop/period.py): all NaN under
+``oracle``, which the module's case uses."""
+ONBOARD_SERIES = {"/signals/normal_load_N/tug_front_est", "/signals/normal_load_N/tug_rear_est",
+                  "/signals/surface_scale/tug_front_est", "/signals/surface_scale/tug_rear_est",
+                  "/signals/mu_peak/tug_front", "/signals/mu_peak/tug_front_est", "/signals/mu_peak/tug_rear",
+                  "/signals/mu_peak/tug_rear_est", "/signals/friction_excited/tug"}
+"""Their entity paths, written out by hand (not derived from record.SERIES)."""
 TIME_TOL_S = 0.5e-9 + 1e-15
 
 
@@ -77,6 +87,12 @@ def _with_estimates(result):
     for name in ("tug_x", "aircraft_x"):
         c[f"{name}_est_m"] = c[f"{name}_m"] - 0.02
     c["ft_est_valid"] = np.ones_like(c["time_s"])
+    for w in ("tug_front", "tug_rear"):
+        c[f"{w}_load_est_N"] = c[f"{w}_normal_load_N"] * 1.05
+        c[f"{w}_scale_est"] = c[f"{w}_surface_scale"] * 0.9
+        c[f"{w}_mu_peak"] = np.full_like(c["time_s"], 0.8)
+        c[f"{w}_mu_peak_est"] = np.full_like(c["time_s"], 0.7)
+    c["friction_excited"] = (c["time_s"] > 1.0).astype(np.float64)
     return dataclasses.replace(result, columns=c)
 
 
@@ -117,7 +133,7 @@ def test_scalars_are_float64_in_the_file(rrd):
 def test_every_series_round_trips(case, rrd):
     result, _ = case
     written = [s for s in R.SERIES if s[0] in R.entity_paths(result)]
-    assert len(written) >= len(R.SERIES) - len(ESTIMATE_SERIES)
+    assert len(written) >= len(R.SERIES) - len(ESTIMATE_SERIES) - len(ONBOARD_SERIES)
     for path, col, _name, _colour in written:
         t, v = R.read_scalar_series(rrd, path)
         np.testing.assert_array_equal(v, result.columns[col], err_msg=path)
@@ -155,7 +171,86 @@ def test_full_result_writes_every_listed_path(case, tmp_path):
 
 def test_no_estimate_skips_exactly_the_estimate_series(case):
     result, _ = case
-    assert set(R.ENTITY_PATHS) - set(R.entity_paths(_without_estimates(result))) == ESTIMATE_SERIES
+    assert set(R.ENTITY_PATHS) - set(R.entity_paths(_without_estimates(result))) == ESTIMATE_SERIES | ONBOARD_SERIES
+    assert set(R.ENTITY_PATHS) - set(R.entity_paths(_with_estimates(result))) == set()
+
+
+def test_oracle_run_writes_no_onboard_series(case, rrd):
+    """Under ``oracle`` sensing the onboard columns are all NaN: none of their series is in
+    the file (no all-NaN line), while the true surface scales, always filled, are."""
+    result, _ = case
+    assert result.meta["sensing_model"] == "oracle"
+    assert all(np.all(np.isnan(result.columns[c])) for c in ONBOARD_COLUMNS)
+    in_file = R.recorded_entity_paths(rrd)
+    assert not in_file & ONBOARD_SERIES
+    assert {"/signals/surface_scale/tug_front", "/signals/surface_scale/tug_rear",
+            "/signals/surface_scale/main"} <= in_file
+
+
+def test_every_column_is_recorded_or_said_not_to_be():
+    """Every column of a Result (core/result.py's COLUMNS) is plotted by exactly one series or
+    listed in NOT_RECORDED with a reason; neither lists a column that does not exist. A column
+    added to COLUMNS without a decision here fails this test."""
+    from aeotts_mj.core.result import COLUMNS
+    series_cols = [s[1] for s in R.SERIES]
+    assert len(series_cols) == len(set(series_cols)), "a column plotted twice"
+    assert set(series_cols) <= set(COLUMNS) and set(R.NOT_RECORDED) <= set(COLUMNS)
+    assert not set(series_cols) & set(R.NOT_RECORDED)
+    missing = set(COLUMNS) - set(series_cols) - set(R.NOT_RECORDED)
+    assert not missing, f"columns neither recorded nor in record.NOT_RECORDED: {sorted(missing)}"
+    assert all(isinstance(why, str) and len(why) > 20 for why in R.NOT_RECORDED.values())
+    assert set(ONBOARD_COLUMNS) <= set(series_cols)
+
+
+def test_not_recorded_columns_are_listed_in_the_docs():
+    text = (Path(__file__).resolve().parents[1] / "docs" / "recordings.md").read_text(encoding="utf-8")
+    block = text.split("<!-- not-recorded:start -->")[1].split("<!-- not-recorded:end -->")[0]
+    listed = set(re.findall(r"`([a-z0-9_]+)`", block))
+    expected = {c for c in R.NOT_RECORDED if not c.startswith("qpos_") and not c.endswith("_bristle_m")}
+    assert expected <= listed and "qpos_<joint>" in block and "<wheel>_bristle_m" in block
+
+
+def test_every_estimate_shares_a_panel_with_its_truth():
+    """Each ``<truth>_est`` series is drawn in a panel that also draws ``<truth>`` (the
+    blueprint's panels list their contents, or take everything under their origin)."""
+    paths = [s[0] for s in R.SERIES]
+    estimates = [p for p in paths if p.endswith("_est")]
+    assert {"/signals/normal_load_N/tug_front_est", "/signals/surface_scale/tug_rear_est",
+            "/signals/mu_peak/tug_front_est"} <= set(estimates)
+
+    def shown(panel, p):
+        _name, origin, contents = panel
+        return p in contents if contents else p.startswith(origin + "/")
+
+    panels = [panel for _tab, tab_panels in R.LAYOUT for panel in tab_panels]
+    for est in estimates:
+        truth = est[: -len("_est")] if est[: -len("_est")] in paths else est[: -len("_est")] + "_true"
+        assert truth in paths, est
+        assert any(shown(pl, est) and shown(pl, truth) for pl in panels), est
+    # every series is in at least one panel
+    assert all(any(shown(pl, p) for pl in panels) for p in paths)
+
+
+@pytest.fixture(scope="module")
+def onboard_case(paper_onboard):
+    """A short ``onboard`` case (1 s: the estimator runs from the second row)."""
+    s = Simulation(paper_onboard, "standard", "none", seed=1)
+    return s.run(duration=1.0), s.am
+
+
+def test_onboard_series_round_trip(onboard_case, tmp_path):
+    """Under ``onboard`` every onboard column is written, sample for sample, bit-identical,
+    its first-row NaN (before the estimator's first step) kept as NaN."""
+    result, am = onboard_case
+    path = R.write_recording(result, am, tmp_path / "onboard.rrd")
+    assert ONBOARD_SERIES <= R.recorded_entity_paths(path)
+    by_path = {s[0]: s[1] for s in R.SERIES}
+    for p in sorted(ONBOARD_SERIES | {"/signals/surface_scale/main"}):
+        col = result.columns[by_path[p]]
+        assert np.isfinite(col).sum() >= len(col) - 1, p  # the case did estimate
+        t, v = R.read_scalar_series(path, p)
+        np.testing.assert_array_equal(v, col, err_msg=p)
+        assert np.max(np.abs(t - result.columns["time_s"])) <= TIME_TOL_S, p
 
 
 def test_geometry_lists_every_visual_geom(case):

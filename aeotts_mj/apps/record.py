@@ -17,11 +17,14 @@ This is the one module of the package that imports ``rerun`` (rerun-sdk 0.41.0);
   them. The tug chassis is drawn see-through (:data:`ALPHA`) to show the clamp.
 * **Time series** (``/signals/<quantity>_<unit>/<series>``): every sample of the
   result, sent with ``send_columns`` on the ``sim_time`` timeline (a duration), with
-  static :class:`rr.SeriesLines` styling. Columns that are all NaN (no estimator, for
-  example) are skipped; :func:`entity_paths` tells which paths a given result writes.
+  static :class:`rr.SeriesLines` styling. Columns that are all NaN (no estimator; the
+  onboard estimates under ``oracle`` sensing) are skipped; :func:`entity_paths` tells
+  which paths a given result writes.
 * **Blueprint** (:data:`LAYOUT`, :func:`blueprint`): the paper's Figure 8 (tug wheel
   slip with targets, Ft true vs estimated, speeds, distances) beside the 3D view, plus
-  tabs for loads, brakes and sensors. It is stored in the same file.
+  tabs for loads, brakes, sensors and the onboard estimates (each beside its truth).
+  It is stored in the same file. :data:`NOT_RECORDED` names the columns that are not
+  plotted, with the reason.
 
 Importing this module imports rerun (about 0.7 s here): the CLI should import it only
 when a recording is asked for.
@@ -55,7 +58,7 @@ import numpy as np
 
 from aeotts_mj.core.errors import UserError
 from aeotts_mj.core.lazy import LazyModule
-from aeotts_mj.core.names import WHEELS
+from aeotts_mj.core.names import JOINTS, WHEELS
 
 rr = LazyModule("rerun")
 rrb = LazyModule("rerun.blueprint")
@@ -63,7 +66,7 @@ rr_chunk = LazyModule("rerun.chunk")
 """rerun, imported when a recording is first written or read (1.0 s, :mod:`aeotts_mj.core.lazy`)."""
 
 __all__ = [
-    "ALPHA", "ARROW_SIDE_OFFSET_M", "ENTITY_PATHS", "FORCE_SCALE_M_PER_N", "GEOMETRY", "LAYOUT", "SERIES",
+    "ALPHA", "ARROW_SIDE_OFFSET_M", "ENTITY_PATHS", "FORCE_SCALE_M_PER_N", "GEOMETRY", "LAYOUT", "NOT_RECORDED", "SERIES",
     "TIMELINE", "VIEW_BIND", "VIEW_NO_DISPLAY", "RecordingError",
     "blueprint", "check_rrd", "display_available", "entity_paths", "read_scalar_series",
     "recorded_entity_paths", "recording_cost", "recording_id", "view", "write_recording",
@@ -161,7 +164,9 @@ SERIES: tuple[tuple[str, str, str, str], ...] = (
     ("/signals/brake_torque_Nm/tug_rear", "tug_rear_brake_torque_Nm", "tug rear Tb2 [N·m]", "rear"),
     ("/signals/brake_torque_Nm/main", "main_brake_torque_Nm", "aircraft main Tb3 [N·m]", "main"),
     ("/signals/normal_load_N/tug_front", "tug_front_normal_load_N", "tug front FN1 [N]", "front"),
+    ("/signals/normal_load_N/tug_front_est", "tug_front_load_est_N", "tug front FN1 estimated [N]", "front_l"),
     ("/signals/normal_load_N/tug_rear", "tug_rear_normal_load_N", "tug rear FN2 [N]", "rear"),
+    ("/signals/normal_load_N/tug_rear_est", "tug_rear_load_est_N", "tug rear FN2 estimated [N]", "rear_l"),
     ("/signals/normal_load_N/main", "main_normal_load_N", "aircraft main FN3 [N]", "main"),
     ("/signals/braking_force_N/tug_front", "tug_front_braking_force_N", "tug front F1 [N]", "front"),
     ("/signals/braking_force_N/tug_rear", "tug_rear_braking_force_N", "tug rear F2 [N]", "rear"),
@@ -181,9 +186,38 @@ SERIES: tuple[tuple[str, str, str, str], ...] = (
     ("/signals/omega_radps/tug_rear_meas", "tug_rear_omega_meas_radps", "tug rear ω measured [rad/s]", "rear_l"),
     ("/signals/omega_radps/main_true", "main_omega_radps", "aircraft main ω true [rad/s]", "main"),
     ("/signals/omega_radps/main_meas", "main_omega_meas_radps", "aircraft main ω measured [rad/s]", "main_l"),
+    ("/signals/surface_scale/tug_front", "tug_front_surface_scale", "tug front surface scale true [-]", "front"),
+    ("/signals/surface_scale/tug_front_est", "tug_front_scale_est", "tug front surface scale estimated [-]",
+     "front_l"),
+    ("/signals/surface_scale/tug_rear", "tug_rear_surface_scale", "tug rear surface scale true [-]", "rear"),
+    ("/signals/surface_scale/tug_rear_est", "tug_rear_scale_est", "tug rear surface scale estimated [-]", "rear_l"),
+    ("/signals/surface_scale/main", "main_surface_scale", "aircraft main surface scale true [-]", "main"),
+    ("/signals/mu_peak/tug_front", "tug_front_mu_peak", "tug front peak friction μ1* true [-]", "front"),
+    ("/signals/mu_peak/tug_front_est", "tug_front_mu_peak_est", "tug front peak friction μ1* estimated [-]",
+     "front_l"),
+    ("/signals/mu_peak/tug_rear", "tug_rear_mu_peak", "tug rear peak friction μ2* true [-]", "rear"),
+    ("/signals/mu_peak/tug_rear_est", "tug_rear_mu_peak_est", "tug rear peak friction μ2* estimated [-]", "rear_l"),
+    ("/signals/friction_excited/tug", "friction_excited", "friction estimate excited (1 yes, 0 no) [-]", "other"),
 )
 """Every time series: entity path (unit in the path), the Result column it plots
-sample for sample, its legend name (unit in brackets) and colour."""
+sample for sample, its legend name (unit in brackets) and colour. An estimate sits under
+the same entity as its truth (``<truth>_est``), so that one panel shows both. The onboard
+estimates (axle loads, surface scales, peak friction, the excitation flag) are NaN under
+``oracle`` sensing and at the first row under ``onboard`` (before the estimator's first
+step): an all-NaN column is not written, a NaN sample is a gap in the line."""
+
+NOT_RECORDED: dict[str, str] = {
+    "time_s": "it is the sim_time timeline of every sample, not a series",
+    "ft_est_valid": "its 0 rows are the NaN gaps of the estimate series (/signals/*/..._est)",
+    **{c: "the 3D view draws it: the body poses at /world/<body> are rebuilt from the qpos_* columns"
+       for c in ("tug_z_m", "tug_pitch_rad", "aircraft_z_m", "aircraft_pitch_rad", "nlg_strut_m", "mlg_strut_m")},
+    **{f"qpos_{j}": "the body poses at /world/<body> are rebuilt from it (mujoco.mj_kinematics)" for j in JOINTS},
+    **{f"{w}_bristle_m": "the LuGre bristle deflection, a tyre-model state of micrometres whose effect is the "
+       "recorded braking force" for w in WHEELS},
+}
+"""The Result columns (core/result.py's ``COLUMNS``) that are not plotted as a series, each
+with the reason; every other column is in :data:`SERIES` (tests/test_record.py checks that
+the two cover ``COLUMNS`` exactly, and docs/recordings.md lists them)."""
 
 _FORCE_ARROWS: tuple[str, ...] = (_NLG_ARROW,) + tuple(
     f"/world/forces/{w}_{kind}" for w in WHEELS for kind in ("braking", "normal"))
@@ -235,9 +269,19 @@ LAYOUT: tuple[tuple[str, tuple[tuple[str, str, tuple[str, ...]], ...]], ...] = (
         ("accelerometers [m/s²]", "/signals/accel_mps2", ()),
         ("wheel speeds [rad/s]", "/signals/omega_radps", ()),
     )),
+    ("Onboard estimates", (
+        ("tug axle loads [N]: true vs estimated", "/signals/normal_load_N",
+         ("/signals/normal_load_N/tug_front", "/signals/normal_load_N/tug_front_est",
+          "/signals/normal_load_N/tug_rear", "/signals/normal_load_N/tug_rear_est")),
+        ("surface friction scale [-]: true vs estimated", "/signals/surface_scale", ()),
+        ("tug peak friction μ* [-]: true vs estimated", "/signals/mu_peak", ()),
+        ("friction estimate excited [-] (1 yes, 0 no)", "/signals/friction_excited", ()),
+    )),
 )
 """The blueprint as data. The first tab is the paper's Figure 8 (its four panels in a
-2 × 2 grid) beside the 3D view; the others are plain grids of time-series panels."""
+2 × 2 grid) beside the 3D view; the others are plain grids of time-series panels. The
+"Onboard estimates" tab puts each onboard estimate beside its truth (under ``oracle``
+sensing only the true surface scales are there: the estimates are not written)."""
 
 
 # ----------------------------------------------------------------- small helpers
