@@ -89,6 +89,123 @@ def test_a_non_dask_server_is_one_line_and_no_output_folder(tmp_path, capsys, mo
     assert not (tmp_path / "out").exists()     # nothing is written before the scheduler answered
 
 
+# ------------------------------------------------------------------ the bounded close of a local cluster
+class _Nanny:
+    """Stands for a Dask nanny: the PID of its worker process, and the no-restart signal."""
+
+    def __init__(self, pid):
+        self.pid, self.told = pid, False
+
+    def close_gracefully(self, reason=""):
+        self.told = True
+
+
+class _FakeCluster:
+    def __init__(self, pids, close):
+        self.workers = {i: _Nanny(pid) for i, pid in enumerate(pids)}
+        self.shutdown_on_close = True
+        self.close = close
+
+
+class _FakeClient:
+    def close(self, timeout=None):
+        return None
+
+
+def _worker(ignore_term=False):
+    """A real process standing for a worker (sleeps; optionally ignores SIGTERM), started and
+    ready (it has printed 'ready', so a SIGTERM handler is in place)."""
+    import subprocess
+    import sys
+    code = ("import signal, time\n"
+            + ("signal.signal(signal.SIGTERM, signal.SIG_IGN)\n" if ignore_term else "")
+            + "print('ready', flush=True)\ntime.sleep(120)\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "ready"
+    return p
+
+
+def _reap(procs):
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        p.stdout.close()
+
+
+def _cluster_with(procs, close):
+    cl = object.__new__(sweep._Cluster)
+    cl.client, cl.cluster = _FakeClient(), _FakeCluster([p.pid for p in procs], close)
+    cl._procs = cl._worker_processes()
+    return cl
+
+
+CLOSE_SLACK_S = 3.0
+"""Allowance beyond the close's own bound for thread start, psutil polling (its wait_procs
+sleeps up to 40 ms per round) and process start-up on a loaded 2-core machine [s]."""
+
+
+@pytest.mark.parametrize("ignore_term", [False, True])
+def test_a_hung_cluster_close_is_bounded_and_terminates_the_workers(monkeypatch, capsys, ignore_term):
+    """A cluster close that never returns (as LoopRunner.stop did once in CI) is given up on
+    after CLOSE_TIMEOUT_S; the worker processes, real ones here, end (SIGTERM, or SIGKILL
+    for one that ignores SIGTERM: its return code says which), the nannies are told not to
+    restart them, distributed's exit hook is switched off, one line on stderr, no raise."""
+    import time
+    monkeypatch.setattr(sweep, "CLOSE_TIMEOUT_S", 0.3)
+    monkeypatch.setattr(sweep, "TERMINATE_GRACE_S", 0.5)
+    procs = [_worker(ignore_term), _worker()]
+    hang = threading.Event()
+    try:
+        cl = _cluster_with(procs, lambda timeout=None: hang.wait())
+        t0 = time.monotonic()
+        cl.close()
+        took = time.monotonic() - t0
+        codes = [p.wait(timeout=5) for p in procs]
+    finally:
+        hang.set()
+        _reap(procs)
+    # both ended (p.wait did not time out; psutil reaps them, so Popen reads no signal number):
+    # the one that ignores SIGTERM only after the grace, by SIGKILL
+    assert len(codes) == 2
+    assert took < 0.3 + 2 * 0.5 + CLOSE_SLACK_S
+    assert (took >= 0.3 + 0.5) if ignore_term else (took < 0.3 + 0.5 + CLOSE_SLACK_S)
+    assert all(n.told for n in cl.cluster.workers.values()) and cl.cluster.shutdown_on_close is False
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "did not close within 0.3 s" in err[0] and "2 worker process(es) terminated" in err[0]
+
+
+def test_a_failing_cluster_close_is_one_line_not_a_traceback(monkeypatch, capsys):
+    monkeypatch.setattr(sweep, "TERMINATE_GRACE_S", 0.5)
+    procs = [_worker()]
+
+    def boom(timeout=None):
+        raise OSError("comm closed")
+
+    try:
+        _cluster_with(procs, boom).close()
+        code = procs[0].wait(timeout=5)
+    finally:
+        _reap(procs)
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code is not None and len(lines) == 1 and "failed to close (OSError: comm closed)" in lines[0]
+    assert "Traceback" not in err
+
+
+def test_a_cluster_that_closes_is_left_alone(capsys):
+    """A close that returns in time signals no process and prints nothing."""
+    procs = [_worker()]
+    try:
+        seen = {}
+        _cluster_with(procs, lambda timeout=None: seen.setdefault("timeout", timeout)).close()
+        assert procs[0].poll() is None                 # still running: not ours to stop
+        assert seen["timeout"] == sweep.CLOSE_TIMEOUT_S  # Dask's own close is bounded too
+    finally:
+        _reap(procs)
+    assert capsys.readouterr().err == ""
+
+
 # ------------------------------------------------------------------ the folder claim
 def test_a_second_sweep_on_the_same_folder_is_refused(tmp_path, capsys):
     spec = _write(tmp_path / "s.toml", '[study]\ncontrollers = ["none"]\n')

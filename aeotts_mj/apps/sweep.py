@@ -142,6 +142,7 @@ from the file's absolute path: on a remote ``--scheduler`` the file must be ther
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import difflib
@@ -162,6 +163,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+import psutil
 
 from aeotts_mj.core import assessment, presets
 from aeotts_mj.laws import terrain
@@ -180,7 +182,7 @@ from aeotts_mj.control.tune import gains_for
 
 __all__ = [
     "SWEEP_FORMAT", "VIRTUAL", "ALIASES", "RUNWAY_CLASSES", "DISTRIBUTIONS", "STUDY_KEYS", "TABLES",
-    "MAX_CASES", "SCHEDULER_TIMEOUT_S", "LOCK_FILE", "SUMMARY_METRICS", "PERCENTILES",
+    "MAX_CASES", "SCHEDULER_TIMEOUT_S", "CLOSE_TIMEOUT_S", "TERMINATE_GRACE_S", "LOCK_FILE", "SUMMARY_METRICS", "PERCENTILES",
     "LIST_COLUMNS", "ID_COLUMNS", "NONDETERMINISTIC", "SweepError", "Distribution", "Spec",
     "load_spec", "Case", "derived_seed", "draw", "case_id", "expand", "design_gains", "run_case",
     "write_table", "summarise", "plot", "examples", "example_path", "example_lines",
@@ -226,6 +228,15 @@ milliseconds, a starting one within a few seconds."""
 CONNECT_GRACE_S = 2.0
 """Time beyond :data:`SCHEDULER_TIMEOUT_S` given to Dask's client to report its own
 timeout before the connection is given up on [s] (its timers run on a loaded machine)."""
+CLOSE_TIMEOUT_S = 20.0
+"""Longest wait for the sweep's Dask client and local cluster to close [s]. Measured here:
+0.4-1.1 s for 2 workers (the nannies give their worker processes 5 s to stop before killing
+them). A close that takes longer (one hung in CI, in distributed's LoopRunner.stop) is given
+up on: the local workers are terminated (:data:`TERMINATE_GRACE_S`), one line on standard
+error says so, and the sweep's outputs, all stored before the close, stand."""
+TERMINATE_GRACE_S = 5.0
+"""Time a local worker process is given to exit after SIGTERM before it is killed [s]
+(Dask's own grace for a nanny's worker is 5 s)."""
 LOCK_FILE = ".lock"
 """The claim of a running sweep on its output folder (``out/.lock``, our PID inside,
 created with O_EXCL and removed at the end, also on Ctrl-C or SIGTERM)."""
@@ -1225,13 +1236,96 @@ class _Cluster:
             self.client = Client(self.cluster)
             self.workers = n
             self.address = self.cluster.scheduler_address
+        self._procs = self._worker_processes()
+
+    def _worker_processes(self) -> list["psutil.Process"]:
+        """The local cluster's worker processes (none on a remote scheduler), each as a
+        psutil.Process, which remembers the process's start time, so that a PID reused
+        after the worker's end is never signalled."""
+        procs = []
+        workers = getattr(self.cluster, "workers", None) or {}
+        for nanny in list(workers.values()):
+            try:
+                pid = nanny.pid
+                if pid:
+                    procs.append(psutil.Process(pid))
+            except (AttributeError, psutil.Error):  # no process (any more): nothing to stop
+                continue
+        return procs
+
+    def _give_up(self) -> None:
+        """Before the workers are terminated: tell each nanny not to restart its worker
+        (``Nanny.close_gracefully``, "used as part of the cluster shutdown process") and
+        tell distributed not to close the cluster again at exit (``shutdown_on_close``: its
+        atexit hook would wait another 10 s on it, or print a traceback)."""
+        if self.cluster is None:
+            return
+        for nanny in list((getattr(self.cluster, "workers", None) or {}).values()):
+            with contextlib.suppress(Exception):
+                nanny.close_gracefully(reason="aeotts-sweep-close-timeout")
+        with contextlib.suppress(Exception):
+            self.cluster.shutdown_on_close = False
+
+    def _close_all(self, box: dict[str, Any]) -> None:
+        try:
+            try:
+                self.client.close(timeout=CLOSE_TIMEOUT_S)
+            finally:
+                if self.cluster is not None:
+                    self.cluster.close(timeout=CLOSE_TIMEOUT_S)
+        except BaseException as exc:  # reported by close(), in one line
+            box["error"] = exc
 
     def close(self) -> None:
+        """Close the client and the local cluster we started, within :data:`CLOSE_TIMEOUT_S`.
+
+        Dask's closes run in a daemon thread that is given up on at that bound (their own
+        ``timeout`` does not cover ``LoopRunner.stop``). If it is not done by then, or fails,
+        every local worker process still alive is terminated (SIGTERM, then SIGKILL after
+        :data:`TERMINATE_GRACE_S`) and one line on standard error says what happened; this
+        never raises and never waits longer than ``CLOSE_TIMEOUT_S + 2 TERMINATE_GRACE_S``.
+        """
+        procs = {p.pid: p for p in self._procs}
+        for p in self._worker_processes():      # a worker restarted by its nanny has a new PID
+            procs.setdefault(p.pid, p)
+        box: dict[str, Any] = {}
+        t = threading.Thread(target=self._close_all, args=(box,), name="aeotts-sweep-close", daemon=True)
+        t.start()
         try:
-            self.client.close()
-        finally:
-            if self.cluster is not None:
-                self.cluster.close()
+            t.join(CLOSE_TIMEOUT_S)
+        except KeyboardInterrupt:               # a second Ctrl-C: stop waiting, leave no worker behind
+            self._give_up()
+            _terminate(list(procs.values()))
+            raise
+        if not t.is_alive() and "error" not in box:
+            return
+        why = (f"did not close within {CLOSE_TIMEOUT_S:g} s" if t.is_alive()
+               else f"failed to close ({type(box['error']).__name__}: {' '.join(str(box['error']).split())})")
+        self._give_up()
+        stopped = _terminate(list(procs.values()))
+        what = "the Dask client" if self.cluster is None else "the local Dask cluster"
+        tail = f"; {stopped} worker process(es) terminated" if stopped else ""
+        print(f"aeotts sweep: {what} {why}{tail} (the cases already stored are not affected)",
+              file=sys.stderr)
+
+
+def _terminate(procs: list["psutil.Process"]) -> int:
+    """SIGTERM to every process of ``procs`` still running, SIGKILL to those left after
+    :data:`TERMINATE_GRACE_S`; returns how many were running."""
+    alive = []
+    for p in procs:
+        try:
+            if p.is_running() and p.status() != psutil.STATUS_ZOMBIE:
+                p.terminate()
+                alive.append(p)
+        except psutil.Error:
+            continue
+    _, left = psutil.wait_procs(alive, timeout=TERMINATE_GRACE_S)
+    for p in left:
+        with contextlib.suppress(psutil.Error):
+            p.kill()
+    psutil.wait_procs(left, timeout=TERMINATE_GRACE_S)
+    return len(alive)
 
 
 # ------------------------------------------------------------------ shipped examples
