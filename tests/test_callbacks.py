@@ -58,7 +58,6 @@ def test_no_model_is_compiled_while_callbacks_are_installed(paper):
     """MuJoCo runs the installed callbacks inside ``MjSpec.compile()`` (measured with MuJoCo
     4.0.1: 'engine error: Python exception raised'); model.build refuses first, naming the
     owner, and works again once the simulation is done."""
-    from aeotts_mj.apps import info
     from aeotts_mj.engines import model
     profile = terrain.flat_profile(paper.runway)
     with callbacks.installed("sim-a", _noop, _noop):

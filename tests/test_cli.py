@@ -425,7 +425,6 @@ def test_progress_is_speed_lost_and_ends_at_100_percent():
     """Progress: 0 before onset, (v_onset − v)/(v_onset − stop_speed) after, 100 % at the stop."""
     from types import SimpleNamespace
     from aeotts_mj import cli
-    from aeotts_mj.core import params
     p = preset("paper")
     sim = SimpleNamespace(params=p, am=SimpleNamespace(handles=SimpleNamespace(dof={"aircraft_x": 0})),
                           d=SimpleNamespace(qvel=np.array([11.0])))

@@ -12,7 +12,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from aeotts_mj.control import controllers as C, estimator as E, interface as I, tune
+from aeotts_mj.control import estimator as E, interface as I, tune
 from aeotts_mj.core.params import CONTROLLERS, ParamError
 from aeotts_mj.loop.simulation import Simulation, SimulationFailed
 

@@ -115,7 +115,6 @@ def test_compare_runs_and_the_transfer_is_smaller(b737, paper):
 # ------------------------------------------------------------ paper-model
 def test_paper_model_is_the_paper_with_eq6_split_and_no_feedback(paper):
     pm = presets.paper_model()
-    from aeotts_mj.core import params as P
     assert preset("paper-model") == pm
     for group in ("aircraft", "gear", "puhs", "tug_tire", "main_tire", "brakes", "sensors", "estimator", "sim",
                   "runway", "wet"):

@@ -16,6 +16,7 @@ Tolerances, once:
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import math
 import os
 import re
@@ -58,11 +59,9 @@ class _NoEstimate:
 def _estimator_factory():
     """The package's estimator when it exists, else the stub: the recording must work
     with and without estimates (the skipped series are computed, not assumed)."""
-    try:
-        import aeotts_mj.control.estimator  # noqa: F401
+    if importlib.util.find_spec("aeotts_mj.control.estimator") is not None:
         return None
-    except ImportError:
-        return lambda *args: _NoEstimate()
+    return lambda *args: _NoEstimate()
 
 
 @pytest.fixture(scope="module")

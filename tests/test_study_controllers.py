@@ -9,7 +9,6 @@ short cases.
 
 from __future__ import annotations
 
-import math
 import shutil
 import textwrap
 from pathlib import Path

@@ -308,7 +308,7 @@ def test_every_case_runs_the_base_design(tmp_path, scheduler):
     other ZN gains if it were tuned on its own; a study runs the controller of its base
     parameters ([fixed] applied) in every case, and says so in ``pi_gains_digest``. The row
     equals run_case with those gains, and differs from the case run with its own gains."""
-    from aeotts_mj.control import controllers as control, tune
+    from aeotts_mj.control import tune
     spec_path = _write(tmp_path / "design.toml", """
 [study]
 name = "design"
@@ -379,7 +379,7 @@ samples = 3
     monkeypatch.setattr(pq, "write_table", real)
     resumed = sweep.run_sweep(spec, out, scheduler=scheduler, progress=False)
     assert (resumed["ran"], resumed["skipped"], resumed["ok"]) == (2, 1, 3)
-    fresh = sweep.run_sweep(spec, tmp_path / "fresh", scheduler=scheduler, progress=False)   # never interrupted
+    sweep.run_sweep(spec, tmp_path / "fresh", scheduler=scheduler, progress=False)   # never interrupted
     a = pq.read_table(out / "results.parquet").to_pylist()
     b = pq.read_table(tmp_path / "fresh" / "results.parquet").to_pylist()
     assert [r["case_id"] for r in a] == [r["case_id"] for r in b]

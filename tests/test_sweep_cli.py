@@ -4,7 +4,6 @@ help text. Everything here takes milliseconds to a second (no simulation)."""
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
 import socket
@@ -14,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from aeotts_mj import cli
-from aeotts_mj.apps import batch, sweep
+from aeotts_mj.apps import sweep
 from aeotts_mj.core import resources
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -140,7 +140,7 @@ def test_every_shipped_entry_matches_a_fresh_run(shipped):
     reproducibility: every entry is run again (0.1-0.3 s each)."""
     entries = shipped["tuned"]
     for e in entries:
-        g, ex = e["gains"], e["experiment"]
+        g = e["gains"]
         assert g["tune_version"] == tune.TUNE_VERSION
         assert g["rel_tol"] == tune.ZN_REL_TOL                     # the file comes from the full run
         assert g["kp"] == pytest.approx(0.45 * g["ultimate_gain"], rel=1e-12)
