@@ -93,6 +93,18 @@ def test_onboard_sensor_noise_and_link_latency():
     assert out[:5] == [0.0] * 5 and out[5:] == [float(k) for k in range(15)]
 
 
+def test_the_link_leaves_the_other_sensors_noise_alone():
+    """The data link draws from its own stream: the brake transducers' readings of a seed
+    are the same, draw for draw, with the link on (read every period) as with it off."""
+    sensors = [OnboardSensors(_onboard(data_link=link).sensing, 4.0e-3, 5, 0.01) for link in (False, True)]
+    reads = [[], []]
+    for k in range(50):
+        for s, r in zip(sensors, reads):
+            r.append(s.brakes(2.0e6, 1.0e6))
+            s.main_wheel(70.0)
+    assert reads[0] == reads[1]
+
+
 def test_the_sensing_model_leaves_the_seed_s_other_noise_alone():
     """The onboard sensors draw from their own stream: the accelerometer readings of a run
     before the brake onset (where both models' plants are the same) are identical."""

@@ -24,16 +24,23 @@ from collections import deque
 from aeotts_mj.core.params import SensingParams, SensorParams
 
 __all__ = [
-    "SENSOR_STREAM", "ONBOARD_STREAM", "accel_delay", "accel_noise_std", "Sensors", "OnboardSensors",
+    "SENSOR_STREAM", "ONBOARD_STREAM", "LINK_STREAM", "accel_delay", "accel_noise_std", "Sensors", "OnboardSensors",
 ]
 
 SENSOR_STREAM = 1
 """Sub-stream of the run seed used for sensor noise (``np.random.default_rng([seed, 1])``)."""
 
 ONBOARD_STREAM = 2
-"""Sub-stream of the onboard sensing model's extra sensors (brake transducers, load cell,
-data link): its own stream, so that switching the sensing model leaves the accelerometer
+"""Sub-stream of the onboard sensing model's extra sensors (brake transducers, deflections,
+load cell): its own stream, so that switching the sensing model leaves the accelerometer
 and wheel-speed noise of a seed as it was."""
+
+LINK_STREAM = 3
+"""Sub-stream of the data link's noise: its own, so that switching the link on leaves the
+noise of every other sensor of a seed as it was and a run with the link differs from one
+without only by what the link brings (measured with the shared stream: the link's draws
+moved the brake transducers' noise, and that alone changed the peak NLG force of the
+standard opt-fuzzy stop, seed 1, from 17.05 to 16.64 kN with the link unused)."""
 
 
 def accel_delay(timestep: float) -> float:
@@ -121,7 +128,8 @@ class OnboardSensors:
       sensed pressure (the brake's torque/pressure law, ``BrakeParams.tug_torque_gain``), so
       its noise is gain·σ_p.
     * **Data link** (optional, off by default): the aircraft's main-wheel spin rate, as it
-      was ``round(link_latency / T)`` control periods ago, plus white noise.
+      was ``round(link_latency / T)`` control periods ago, plus white noise (its own
+      noise stream, :data:`LINK_STREAM`).
 
     Parameters
     ----------
@@ -130,7 +138,8 @@ class OnboardSensors:
     torque_gain : float
         The tug brakes' torque per pressure [N·m/Pa].
     seed : int
-        The run's seed; the noise uses its sub-stream :data:`ONBOARD_STREAM`.
+        The run's seed; the noise uses its sub-streams :data:`ONBOARD_STREAM` (the tug's
+        sensors) and :data:`LINK_STREAM` (the link).
     period : float
         Control period T [s].
     """
@@ -140,6 +149,7 @@ class OnboardSensors:
         self.gain = float(torque_gain)
         self.rng = np.random.default_rng([seed, ONBOARD_STREAM])
         self.delay = int(round(sp.link_latency / period)) if sp.data_link else 0
+        self._link_rng = np.random.default_rng([seed, LINK_STREAM])
         self._link: deque[float] = deque()
 
     def brakes(self, p_front: float, p_rear: float) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -205,5 +215,5 @@ class OnboardSensors:
         value = buf[0]
         if len(buf) > self.delay:
             buf.popleft()
-        return value + float(self.rng.normal()) * self.sp.link_speed_noise_std
+        return value + float(self._link_rng.normal()) * self.sp.link_speed_noise_std
 
