@@ -60,8 +60,10 @@ def test_onboard_measurements_hide_the_oracle(link):
     assert all(m.t_onset >= onset - 1e-12 and m.t >= m.t_onset - 1e-12 for m in known)
     assert all(not math.isfinite(m.t_onset) for m in ms if m.t < onset)
     if link:
-        # the link reports the onset after its latency, to the control period
-        assert known[0].t_onset == pytest.approx(onset + p.sensing.link_latency, abs=1e-9)
+        # the tug knows the onset at the earlier of the link's report (after its latency, to
+        # the control period) and its own detection
+        assert known[0].t <= onset + p.sensing.link_latency + 1e-9
+        assert known[0].t_onset <= onset + p.sensing.link_latency + 1e-9
         assert all(math.isfinite(m.omega_meas[2]) for m in ms)
     else:
         assert all(math.isnan(m.omega_meas[2]) for m in ms)

@@ -239,10 +239,12 @@ class ControlLoop:
             onb = OnboardSensors(sg, bp.tug_torque_gain, self.seed, period)
             known_loads, known_friction = sg.known_loads, sg.known_friction
             stiffness = (params.tug.front_tire_stiffness, params.tug.rear_tire_stiffness)
+            # the tug runs its own detector with or without a link: with one it knows the
+            # onset at the earlier of the link's report (onset + latency) and its detection,
+            # so the link can only bring the onset forward (docs/sensing.md)
             if sg.data_link:
                 t_link = onset + sg.link_latency
-            else:
-                detector = OnsetDetector(sg.onset_detect_force, sg.onset_detect_hold)
+            detector = OnsetDetector(sg.onset_detect_force, sg.onset_detect_hold)
         caps = [0.0, 0.0]
         tb = [0.0, 0.0]                  # prescribed tug torque capacities, for the record
         slip_targets = [0.0, 0.0, 0.0]
@@ -303,9 +305,7 @@ class ControlLoop:
                     # the attribution switches hand the estimator the plant's loads or surface
                     loads_in = loads if known_loads else None
                     scales_in = scales if known_friction else None
-                    t_known = t_link if t >= t_link else math.inf
-                    if detector is not None:
-                        t_known = detector.t_onset
+                    t_known = min(t_link if t >= t_link else math.inf, detector.t_onset)
                     defl = onb.deflections(loads[:2], stiffness)
                     lc = onb.clamp_force(ph.clamp_force())
                     readings = OnboardReadings(defl, lc) if (defl is not None or lc is not None) else None
@@ -328,7 +328,8 @@ class ControlLoop:
                         k_last = k - 1
                         break
                     if detector is not None:   # the onset as the estimate shows it now
-                        t_known = detector.step(t, est.F3 if est is not None else None)
+                        t_found = detector.step(t, est.F3 if est is not None else None)
+                        t_known = min(t_link if t >= t_link else math.inf, t_found)
                     c4 = clock()
                     # control
                     ms = Measurements(t=t, t_onset=t_known, estimate=est, omega_meas=om,
