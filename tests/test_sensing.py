@@ -19,6 +19,7 @@ import pytest
 
 from aeotts_mj import Command, Controller
 from aeotts_mj.control.onset import OnsetDetector
+from aeotts_mj.control.estimator import UKFEstimator
 from aeotts_mj.core.params import ParamError, apply_overrides
 from aeotts_mj.core.presets import preset
 from aeotts_mj.laws import tire
@@ -105,6 +106,51 @@ def test_the_link_leaves_the_other_sensors_noise_alone():
             r.append(s.brakes(2.0e6, 1.0e6))
             s.main_wheel(70.0)
     assert reads[0] == reads[1]
+
+
+class _F3Recorder(UKFEstimator):
+    """The UKF, recording (t, F̂3) of every step."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.f3 = []
+
+    def step(self, t, *args, **kwargs):
+        e = super().step(t, *args, **kwargs)
+        self.f3.append((t, e.F3))
+        return e
+
+
+def _braking_errors(link):
+    """(F3 RMSE [N], towing-force RMSE [N]) of the onboard UKF over the first 0.5 s of
+    braking (standard, opt-fuzzy, seed 1, stopped at 1.0 s), against the plant's forces."""
+    p = _onboard(data_link=link)
+    made = []
+
+    def factory(params, period, statics):
+        made.append(_F3Recorder(params, period, statics))
+        return made[0]
+
+    r = Simulation(p, "standard", "opt-fuzzy", 1, estimator_factory=factory).run(1.0)
+    c = r.columns
+    t, F3 = np.array(made[0].f3).T
+    k = np.searchsorted(c["time_s"], t - 1e-9)
+    # the estimate is the step mean: compare with the mean of the plant's force at both ends
+    F3_true = 0.5 * (c["main_braking_force_N"][k] + c["main_braking_force_N"][k - 1])
+    b = t >= p.sim.brake_onset
+    return (float(np.sqrt(np.mean((F3 - F3_true)[b] ** 2))), r.metrics()["est_force_rmse_N"])
+
+
+def test_the_data_link_makes_the_estimate_no_worse():
+    """With the data link the onboard estimate of the aircraft's braking force F3 and of the
+    towing force is no worse than without it, against the plant's true forces. Tolerance
+    5 %: the two runs have the same noise (the link's own stream) and differ only by what
+    the link brings, at most an earlier onset, which moves the trajectory but not the
+    filter's accuracy. The tyre model on the link's 50 ms old wheel speed made both
+    eight times worse on this case (F3 3.4 kN against 0.41, Ft 2.0 kN against 0.24;
+    docs/sensing.md)."""
+    (f3_off, ft_off), (f3_on, ft_on) = _braking_errors(False), _braking_errors(True)
+    assert f3_on <= 1.05 * f3_off and ft_on <= 1.05 * ft_off, (f3_on, f3_off, ft_on, ft_off)
 
 
 def test_the_sensing_model_leaves_the_seed_s_other_noise_alone():

@@ -188,6 +188,38 @@ everywhere (at small slip the model's wheel-speed noise, on the flat top of the 
 3 % structural error, are both several times its 0.32 kN), so F3 and a2 carry about the
 accelerometer's resolution (0.3–0.5 kN, 5e-3 m/s²) and no lag.
 
+Onboard
+-------
+Under ``sensing.model = onboard`` (docs/sensing.md) the loads come from
+``control/loads.py`` and the tug tyres' friction from ``control/friction.py``, and the
+tyre model (3) is not used (N̄3 = 0, R[1, 1] = :data:`UNMEASURED_ACCEL_VAR`): the reported
+F3 is the accelerometer's H̄ − m2·ẍ2 and the towing force is pinned by the tug's own
+equation. That holds with the data link too: its main-wheel speed is 50 ms old
+(``sensing.link_latency``) and (3) would run on the estimated main-gear load. Measured
+(MuJoCo, standard, opt-fuzzy, seed 1, onboard; errors over the braking phase), with the
+link's ω3 in (3) as the oracle's would be:
+
+* the stale ω3·R2 is 0.23 m/s rms off the present one (the wheel decelerates at ~3 m/s²
+  and the anti-skid cycles its slip), against the slip velocities of 0.6 m/s it is meant
+  to resolve; the filter moved ẋ̂2 by 0.13 m/s rms to fit it, and the towing force's RMSE
+  was 9.6 kN (0.19 kN without the link), the peak NLG force 31.4 kN (17.1 kN);
+* the estimated main-gear load is 84 kN rms off (on 390 kN: 21 %), with or without the
+  link; with the true loads and the 50 ms link the force RMSE was 50 kN (the model's
+  F3 then even more confident);
+* with a zero-latency link (not a real one) and the true loads the force RMSE was still
+  1.6 kN: (3) with its 3 % model error (``f3_model_rel_std``) is over-confident against
+  the accelerometer's 0.3–0.5 kN, and its errors are slow, not white;
+* with an honest variance (the load's 21 % and the remaining latency error in var_F3)
+  and ω3 carried over the latency by the filter's own ẋ̂2 history (ω3·R2 + ẋ̂2(t) −
+  ẋ̂2(t − L): the slip velocity as it was, 0.09 m/s rms off), the force RMSE was 182 N,
+  ẋ̂2's 0.8 mm/s, the peak 16.9 kN: against 180 N, 0.4 mm/s and 16.6 kN without the
+  model. A zero-latency link with the honest load variance bounds what any carry-over can
+  reach: 184 N and 16.6 kN.
+
+So the link's main-wheel speed cannot improve on the accelerometer's F3, and the
+estimator does not use it; the link's brake onset is used (``loop/period.py``: the
+earlier of the link's report and the tug's own detection).
+
 Numerical safeguards
 --------------------
 After every step P is symmetrised and :data:`P_JITTER` is added to its diagonal. A
@@ -382,10 +414,12 @@ class UKFEstimator(Estimator):
         self.sa, self.sw = accel_noise_std(sp, T), sp.wheel_speed_noise_std   # z is the mean over T
         self._var_a1 = self.sa ** 2 + (2.0 * self.J3 * self.sw / (T * self.R1) / self.m1) ** 2
         # the onboard sensing model (docs/sensing.md, module docstring "Onboard"): the loads
-        # and the surface are estimated, the main wheel is seen only through a data link
+        # and the surface are estimated; the main-tyre model (3) runs only under the oracle,
+        # the data link's stale ω3 and the estimated main-gear load make it worse than the
+        # accelerometer's F3 (measured, module docstring)
         sg = params.sensing
         self.onboard = sg.model == "onboard"
-        self.main_known = (not self.onboard) or sg.data_link
+        self.main_known = not self.onboard
         if self.onboard:
             # the brake torques are sensed (torque gain × transducer reading): their noise enters F1 + F2
             sT = params.brakes.tug_torque_gain * sg.brake_pressure_noise_std
@@ -723,7 +757,7 @@ class UKFEstimator(Estimator):
         if scales is None:              # onboard: the surface under the tug from its friction estimates
             s1, s2 = self._s_hat
             scales = (s1, s2, 0.5 * (s1 + s2))
-        if not self.main_known:         # no link: a free-rolling stand-in, unused (N3 = 0 below)
+        if not self.main_known:         # onboard: a free-rolling stand-in, unused (N3 = 0 below)
             omega = (omega[0], omega[1], ukf.x[2].item() / self.R2)
         # ---- inputs of this step
         v1_prior = ukf.x[1].item()
@@ -967,7 +1001,7 @@ the tyre model (3): ω3·R2, σ0, σ1, σ2, T, z0, scale, μ_c, μ_s − μ_c, 1
 
 UNMEASURED_ACCEL_VAR = 1.0e6
 """R of the aircraft accelerometer's row when the tug has no model of the main tyre force
-(``onboard`` without a data link) [(m/s²)²]: σ = 1000 m/s² against innovations of about
+(``onboard``, with or without the data link: module docstring "Onboard") [(m/s²)²]: σ = 1000 m/s² against innovations of about
 0.1 m/s², so the row's Kalman gain is 1e-8 of an informed one and ẍ2 only drives the
 aircraft speed's propagation (the clamp's force is then pinned by the tug's own
 equation, z1 = (−H − F1 − F2)/m1, with F1, F2 from the sensed torques)."""
