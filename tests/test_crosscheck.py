@@ -16,7 +16,7 @@ import json
 import pytest
 
 from aeotts_mj.apps import crosscheck as X
-from aeotts_mj.core.params import PATCH_WET_START_X, ParamError
+from aeotts_mj.core.params import PATCH_WET_START_X, ParamError, apply_overrides
 from aeotts_mj.core.presets import preset
 from aeotts_mj.loop import analytic as analytic_loop
 
@@ -324,3 +324,20 @@ def test_both_engines_drop_the_main_braking_force_on_the_patch():
         ratios.append(float(f[k + 5] / f[k - 1]))
     assert ratios[0] < 0.85 and ratios[1] < 0.85, ratios
     assert ratios[0] == pytest.approx(ratios[1], rel=0.02)
+
+
+def test_onboard_measures_of_both_engines():
+    """Under onboard sensing the crosscheck reports each engine's onboard measures
+    (ONBOARD_MEASURES). With the deflection sensors the load estimates' error is the sensors'
+    seeded noise (σ ≈ 2 kN) in both engines, so their RMSEs agree within 10 % (measured
+    1974 and 1974 N front on a full patch-wet stop); the onset is detected in the same
+    control period (exact)."""
+    p = apply_overrides(preset("paper"), {"sensing": {"model": "onboard", "axle_deflection": True}})
+    out = X.crosscheck("standard", "opt-fuzzy", 1, params=p, duration=1.5)
+    ob = out["onboard"]
+    assert set(ob) == set(X.ONBOARD_MEASURES)
+    for w in ("tug_front", "tug_rear"):
+        a, m = ob["load_est_rmse_N"]["analytic"][w], ob["load_est_rmse_N"]["mujoco"][w]
+        assert abs(a / m - 1.0) < 0.1, (w, a, m)
+    assert ob["onset_detect_delay_s"]["analytic"] == pytest.approx(ob["onset_detect_delay_s"]["mujoco"], abs=1e-9)
+    assert "onboard" not in X.crosscheck("standard", "none", 1, params=preset("paper-model"), duration=0.6)

@@ -81,20 +81,23 @@ def test_readme_headline_table_is_the_studys(study_run):
 @pytest.mark.skipif(not (ROOT / "README.md").exists(), reason="run from a source checkout")
 def test_readme_oracle_numbers_are_the_studys(study_run):
     """The README's sentence on the section "What the paper's results owe to the oracle":
-    opt-fuzzy's median peaks onboard and oracle in the standard condition and in the worst
-    condition by the onboard/oracle ratio (named, and checked to be the worst), against this
+    opt-fuzzy's median peaks onboard and oracle in the standard condition and every
+    condition's onboard/oracle ratio (standard named and checked as the worst), against this
     run's results.json within the README's rounding and cross-machine tolerance."""
     text = " ".join((ROOT / "README.md").read_text().split())
-    m = re.search(r"median peak NLG force is ([\d.]+) kN against the oracle's ([\d.]+) kN \(standard\) and "
-                  r"([\d.]+) against ([\d.]+) kN on ([\w-]+) \(([\d.]+) ×, the worst condition\)", text)
+    m = re.search(r"median peak NLG force is ([\d.]+) kN against the oracle's ([\d.]+) kN on the standard "
+                  r"runway \(([\d.]+) ×, the worst condition; ([^)]*)\)", text)
     assert m, "README: the oracle sentence is missing or reworded"
     od = study_run.summary["oracle_dependence"]
-    worst = max(od["conditions"], key=lambda c: od["targets"][c]["peak_ratio_onboard_over_oracle"])
-    assert m.group(5) == worst
-    for cond, onb, orc in (("standard", m.group(1), m.group(2)), (worst, m.group(3), m.group(4))):
-        cells = od["rows"][cond]["opt-fuzzy"]["sensing"]
-        for x, s in ((onb, "onboard"), (orc, "oracle")):
-            measured = cells[s]["median"]["peak_nlg_force_N"] / 1e3
-            assert abs(float(x) - measured) <= README_KN_ROUNDING + README_REL_TOL * measured, (cond, s, x, measured)
-    ratio = od["targets"][worst]["peak_ratio_onboard_over_oracle"]
-    assert abs(float(m.group(6)) - ratio) <= 0.05 + README_REL_TOL * ratio
+    ratios = {c: od["targets"][c]["peak_ratio_onboard_over_oracle"] for c in od["conditions"]}
+    cells = od["rows"]["standard"]["opt-fuzzy"]["sensing"]
+    for x, s in ((m.group(1), "onboard"), (m.group(2), "oracle")):
+        measured = cells[s]["median"]["peak_nlg_force_N"] / 1e3
+        assert abs(float(x) - measured) <= README_KN_ROUNDING + README_REL_TOL * measured, (s, x, measured)
+    quoted = {"standard": float(m.group(3))}
+    quoted.update({c: float(r) for c, r in (p.split() for p in m.group(4).split(", "))})
+    assert set(quoted) == set(ratios)
+    for c, r in quoted.items():
+        assert abs(r - ratios[c]) <= 0.05 + README_REL_TOL * ratios[c], (c, r, ratios[c])
+    # "the worst": no other condition's ratio is clearly above the standard one's
+    assert all(r <= ratios["standard"] + 0.05 for r in ratios.values()), ratios

@@ -73,13 +73,15 @@ Gauss–Markov process of time constant τ = ``prior_relax_time``::
 prior until the wheel has been near its peak, the estimate while it is, and the prior again
 a few τ after. At the low slip of follow-up braking on a dry runway (λ ≈ 0.5–2.5 %,
 μ ≈ 0.1–0.3 of a peak of 0.8) the estimate is not excited: it is then the prior, honestly.
-Measured offline on MuJoCo opt-fuzzy stops (seed 1, class A, the recorded torques, noisy
-wheel speeds, the UKF's tug speed and control/loads.py's loads): the tug's slip has a median
-of 1 % and a maximum of 2.4–3.8 %, σ_s1 has a median of 1.0–1.2, and **no** period is excited
-on either wheel, dry or wet; ŝ is the prior throughout (26 % below the dry scale, 1.4 %
-below the wet plant's). Follow-up braking alone does not excite the tyres: meeting a
-0.3 s convergence target in a run needs an excitation (a brief slip probe of one axle) or
-another sensor, not a different filter.
+Measured in the loop (MuJoCo opt-fuzzy stops, seeds 1-2, class A, the estimator given the
+load estimator's own standard deviation and the slip formed with the tug's mean speed of
+the step, ``control/estimator.py``): without a load sensor the load is uncertain by
+13-22 kN (10-15 %) and **no** period is excited, dry or wet: ŝ is the prior throughout
+(26 % below the dry scale). With the tyre-deflection sensors (2.0-2.5 kN) 1-9 % of the
+samples are. Follow-up braking alone does not excite the tyres: meeting a 0.3 s
+convergence target needs a load measurement *and* an excitation, the friction probe of
+``control/controllers.py`` (``ControlParams.friction_probe_share``; measured in
+docs/sensing.md), not a different filter.
 
 Pure Python floats (``math``); MuJoCo-free (control layer: core and laws only).
 """

@@ -566,8 +566,9 @@ class FrictionEstimatorParams:
                               "10 % target on a dry surface. Met near the peak (≈ 0.03-0.06), missed at "
                               "the low slip of follow-up braking (λ ≤ 0.02: 0.15-2)", bounds=(0.0, 10.0))
     load_rel_std: float = P(0.05, "-", "chosen: relative standard deviation of the normal-load estimate "
-                            "(control/loads.py: the quasi-static loads miss the tug's bounce on the runway, "
-                            "a few % of the load)", check="nonnegative", bounds=(0.0, 1.0))
+                            "when the caller gives none (FrictionEstimator.step's load_std; the UKF passes the "
+                            "load estimator's own, 10-15 % without a load sensor, about 1 % with the "
+                            "deflection sensors: control/loads.py)", check="nonnegative", bounds=(0.0, 1.0))
     torque_rel_std: float = P(0.01, "-", "chosen: relative standard deviation of the sensed brake torque "
                               "(a 1 % pressure transducer times the pads' torque gain)",
                               check="nonnegative", bounds=(0.0, 1.0))
