@@ -816,7 +816,6 @@ class FollowUpController(Controller):
         return Command(p1, p2, {"slip_target_front": float(lam1), "slip_target_rear": float(lam2),
                                 "required_force_N": F_tol})
 
-
     def _probe(self, F_tol, F1, F2, lam1, sat1, lam2, sat2, F_N1, F_N2, v, s1, s2):
         """The friction probe: the rear axle takes at least ``probe_share``·F_tol, within its limit.
 
@@ -833,6 +832,7 @@ class FollowUpController(Controller):
         lam1, sat1 = tire_mod.inverse_slip(F1, F_N1, v, tp, s1)
         lam2, sat2 = tire_mod.inverse_slip(F2, F_N2, v, tp, s2)
         return F1, F2, lam1, sat1, lam2, sat2
+
 
 # ------------------------------------------------ compiled distribution and slips
 _K_NAMES = ("sigma0", "sigma2", "mu_c", "dmu", "v_s", "psi", "kappa", "v_eps", "g_floor",

@@ -305,7 +305,8 @@ class ControlLoop:
                     # the attribution switches hand the estimator the plant's loads or surface
                     loads_in = loads if known_loads else None
                     scales_in = scales if known_friction else None
-                    t_known = min(t_link if t >= t_link else math.inf, detector.t_onset)
+                    t_heard = t_link if t >= t_link else math.inf   # the link's report, once it has come
+                    t_known = min(t_heard, detector.t_onset)
                     defl = onb.deflections(loads[:2], stiffness)
                     lc = onb.clamp_force(ph.clamp_force())
                     readings = OnboardReadings(defl, lc) if (defl is not None or lc is not None) else None
@@ -328,8 +329,7 @@ class ControlLoop:
                         k_last = k - 1
                         break
                     if detector is not None:   # the onset as the estimate shows it now
-                        t_found = detector.step(t, est.F3 if est is not None else None)
-                        t_known = min(t_link if t >= t_link else math.inf, t_found)
+                        t_known = min(t_heard, detector.step(t, est.F3 if est is not None else None))
                     c4 = clock()
                     # control
                     ms = Measurements(t=t, t_onset=t_known, estimate=est, omega_meas=om,
