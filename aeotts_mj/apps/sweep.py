@@ -1238,13 +1238,16 @@ class _Cluster:
             self.address = self.cluster.scheduler_address
         self._procs = self._worker_processes()
 
+    def _nannies(self) -> list:
+        """The local cluster's nannies (none on a remote scheduler)."""
+        return list((getattr(self.cluster, "workers", None) or {}).values())
+
     def _worker_processes(self) -> list["psutil.Process"]:
         """The local cluster's worker processes (none on a remote scheduler), each as a
         psutil.Process, which remembers the process's start time, so that a PID reused
         after the worker's end is never signalled."""
         procs = []
-        workers = getattr(self.cluster, "workers", None) or {}
-        for nanny in list(workers.values()):
+        for nanny in self._nannies():
             try:
                 pid = nanny.pid
                 if pid:
@@ -1260,7 +1263,7 @@ class _Cluster:
         atexit hook would wait another 10 s on it, or print a traceback)."""
         if self.cluster is None:
             return
-        for nanny in list((getattr(self.cluster, "workers", None) or {}).values()):
+        for nanny in self._nannies():
             with contextlib.suppress(Exception):
                 nanny.close_gracefully(reason="aeotts-sweep-close-timeout")
         with contextlib.suppress(Exception):
