@@ -37,7 +37,8 @@ def synth(scale_of_t, lam_frac=0.9, lam_fixed=None, t_end=1.6, v0=40 / 3.6, dece
     """A braked wheel on the plant's dynamic LuGre kernel: prescribed speed (constant
     deceleration), slip tracking ``lam_frac`` of the current surface's peak slip (or
     ``lam_fixed``) with a first-order lag ``tau`` [s], exact bristles at the physics step;
-    the brake torque is what the wheel equation needs for that motion. Rows of
+    the brake torque is what the wheel equation needs for that motion (``lam_fixed`` may be
+    a function of t returning a slip, or None for ``lam_frac`` of the peak). Rows of
     (t, v, ω, T_b, N, s_true) at the end of each control period."""
     s0, s1, s2, muc, dmu, ivs, psi, kap = lugre.constants(TP)
     h = PERIOD / SUB
@@ -47,7 +48,8 @@ def synth(scale_of_t, lam_frac=0.9, lam_fixed=None, t_end=1.6, v0=40 / 3.6, dece
     for _ in range(int(round(t_end / PERIOD))):
         v_start = max(v0 - decel * t, 0.5)
         st = scale_of_t(t)
-        target = lam_fixed if lam_fixed is not None else lam_frac * T.peak(v_start, TP, st)[0]
+        fixed = lam_fixed(t) if callable(lam_fixed) else lam_fixed
+        target = fixed if fixed is not None else lam_frac * T.peak(v_start, TP, st)[0]
         f_sum = 0.0
         for _ in range(SUB):
             v = max(v0 - decel * t, 0.5)
@@ -198,6 +200,69 @@ def test_unexcited_estimate_relaxes_to_the_prior():
     for k in range(k0, len(out)):
         expect = 0.7 + (out[k0 - 1].scale - 0.7) * phi ** (k - k0 + 1)
         assert out[k].scale == pytest.approx(expect, rel=1e-12)
+
+
+def test_unexcited_estimate_below_the_prior_is_kept():
+    # (4) is one-sided: grip learnt below the prior (a film deeper than the prior's) is
+    # evidence, not forgotten: with a constant prior the estimate keeps its last excited
+    # value exactly while P grows towards P0 = initial_std²
+    est = F.FrictionEstimator(TP, R1, J3, PERIOD, SIGMA_W, FP, 0.7)
+    rows = synth(lambda t: 0.5, t_end=0.5) + synth(lambda t: 0.5, lam_fixed=0.005, t_end=0.3)[1:]
+    out = [est.step(tb, om, v, n) for _, v, om, tb, n, _ in rows]
+    k0 = next(i for i in range(50, len(out)) if not out[i].excited)
+    assert out[k0 - 1].scale < 0.6 and not any(e.excited for e in out[k0:])
+    assert all(e.scale == out[k0 - 1].scale for e in out[k0:])      # constant prior: exact
+    P_seq = [e.scale_var for e in out[k0 - 1:]]
+    assert all(b > a for a, b in zip(P_seq, P_seq[1:])) and P_seq[-1] < FP.initial_std ** 2
+
+
+def test_unexcited_estimate_is_carried_with_a_moving_prior():
+    # the relaxation works on the surface relative to the prior: never excited, the estimate
+    # is the prior of the period (rounding: 1e-12), however the prior moves with the speed;
+    # above it, the excess ratio x/s0 − 1 decays by φ = exp(−T/τ) per period
+    def prior(v):                                             # falls as the tug slows, as a film's does not
+        return 0.6 + 0.01 * v
+
+    est = F.FrictionEstimator(TP, R1, J3, PERIOD, SIGMA_W, FP, prior)
+    for _, v, om, tb, n, _ in synth(lambda t: 1.0, lam_fixed=0.005, t_end=0.6):
+        e = est.step(tb, om, v, n)
+        assert not e.excited and e.scale == pytest.approx(prior(v), rel=1e-12)
+    est = F.FrictionEstimator(TP, R1, J3, PERIOD, SIGMA_W, FP, prior)
+    rows = synth(lambda t: 1.0, t_end=0.5) + synth(lambda t: 1.0, lam_fixed=0.005, t_end=0.3)[1:]
+    out = [est.step(tb, om, v, n) for _, v, om, tb, n, _ in rows]
+    k0 = next(i for i in range(50, len(out)) if not out[i].excited)
+    phi = math.exp(-PERIOD / FP.prior_relax_time)
+    r0 = out[k0 - 1].scale / out[k0 - 1].prior - 1.0
+    assert r0 > 0.1
+    for k in range(k0, len(out)):
+        assert out[k].scale / out[k].prior - 1.0 == pytest.approx(r0 * phi ** (k - k0 + 1), rel=1e-9)
+
+
+def test_an_unseen_change_to_the_prior_s_film_is_tracked_within_0p3_s():
+    # issue 18's target for the change no tyre can see: the wheel works at 90 % of the dry
+    # peak slip until T_STEP, then at 0.5 % (its 50 ms lag passes the bend on the dry
+    # surface for a few periods); 0.15 s later (three lags) the wet film arrives at that
+    # slip, where no update is possible (the curve does not bend there). Forgetting alone
+    # must bring the peak-μ estimate within 10 % of the plant's within 0.3 s of the change:
+    # with prior_relax_time = 0.2 s the gap is 18 % at the change (part of the dry grip is
+    # forgotten in the 0.15 s) and 0.18·e^(−0.3/0.2) = 4 % by then (measured 4.2 %); with
+    # the former τ = 1 s it is still 19.6 % then, so the test tells them apart
+    t_wet = T_STEP + 0.15
+
+    def surface(t):
+        return 1.0 if t < t_wet else float(T.surface_scale(40 / 3.6 - 3.0 * t, TP, P.wet))
+
+    o = estimate(synth(surface, lam_fixed=lambda t: None if t < T_STEP else 0.005, t_end=T_STEP + 0.8),
+                 prior=F.wet_prior(TP, P.wet))
+    t, mu_est, mu_true = o[:, 0], o[:, 4], o[:, 5]
+    assert o[t <= T_STEP, 2].sum() > 10                       # the dry peak was seen
+    assert not o[t > t_wet - 1e-9, 2].any()                   # the wet film never is
+    assert abs(mu_est[t <= T_STEP][-1] / mu_true[t <= T_STEP][-1] - 1.0) < 0.1
+    just_after = (t >= t_wet) & (t < t_wet + 0.05)
+    assert np.max(mu_est[just_after] / mu_true[just_after]) - 1.0 > 0.15    # a real change: 1.5 × the 10 %
+    late = t >= t_wet + 0.3
+    assert late.sum() > 20
+    assert np.all(np.abs(mu_est[late] / mu_true[late] - 1.0) < 0.1)
 
 
 def test_wet_prior_is_the_wet_film_scale():

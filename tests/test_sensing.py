@@ -192,14 +192,16 @@ def test_onboard_estimates_loads_and_friction():
         rel = np.abs(c[f"{w}_load_est_N"][ok] / c[f"{w}_normal_load_N"][ok] - 1.0)
         assert np.sqrt(np.mean(rel ** 2)) < 0.3, w
     prior = np.array([tire.surface_scale(max(v, 0.0), p.tug_tire, p.wet) for v in c["tug_speed_est_mps"]])
-    # before its first excitation the estimate follows the prior: it relaxes towards it with
-    # τ = prior_relax_time (1 s) while the prior rises by about 4 % over the stop as the speed
-    # falls (the film's hydroplaning factor), so it lags it by up to τ·ds0/dt: within 3 %
+    # before its first excitation the estimate is the prior, carried as the prior rises by
+    # about 4 % over the stop as the speed falls (the film's hydroplaning factor;
+    # control/friction.py, (4)). The prior here is taken at the recorded speed estimate, the
+    # estimator's at the speed it was given, up to a period apart: within 1e-3 (measured
+    # 2.4e-4; lagging by τ = 1 s, as before the relaxation carried the prior, it was 3 %)
     excited = np.flatnonzero(c["friction_excited"] == 1.0)
     first = excited[0] if excited.size else len(c["time_s"])
     before = np.arange(len(ok)) < first
     assert before[ok].sum() > 50
-    assert np.all(np.abs(c["tug_front_scale_est"][ok & before] / prior[ok & before] - 1.0) < 0.03)
+    assert np.all(np.abs(c["tug_front_scale_est"][ok & before] / prior[ok & before] - 1.0) < 1e-3)
 
 
 @pytest.mark.slow

@@ -63,15 +63,22 @@ A period is **excited** when one measurement alone pins s to better than
 ``lock_speed`` at both readings: a stuck brake holds less than T_b), the tug is faster than
 ``min_speed`` and 0 < λ < 1. Only excited periods update. In an unexcited period the
 estimate relaxes to the **conservative prior** s0 — by default the wet film's scale at the
-current speed (``tire.surface_scale`` with the parameter set's ``WetParams``: the lowest
-scale of the shipped conditions, 0.72–0.75 against 1 dry) — as a first-order
-Gauss–Markov process of time constant τ = ``prior_relax_time``::
+current speed (``tire.surface_scale`` with the parameter set's ``WetParams``: 0.72–0.75
+against 1 dry for the 1 mm film) — as a first-order Gauss–Markov process of time constant
+τ = ``prior_relax_time``, on the surface relative to the prior (which moves with the
+speed) and one-sided::
 
-    φ = exp(−T/τ),    x = s0 + φ·(x − s0),    P = φ²·P + (1 − φ²)·P0                (4)
+    x ← x·s0(k)/s0(k−1)                                    (carried with the prior)
+    φ = exp(−T/τ),    x = s0 + φ·(x − s0)  if x > s0,    P = φ²·P + (1 − φ²)·P0      (4)
 
-(P0 = ``initial_std``²). So a controller that uses :attr:`FrictionEstimate.scale` gets the
-prior until the wheel has been near its peak, the estimate while it is, and the prior again
-a few τ after. At the low slip of follow-up braking on a dry runway (λ ≈ 0.5–2.5 %,
+(P0 = ``initial_std``²). Grip above the prior is forgotten: the surface can turn worse under
+the wheels while the tyre is worked too gently to see it, so an unseen change to the
+prior's film is tracked by forgetting alone (τ = 0.2 s takes the 39 % gap from dry to
+within 10 % in 0.27 s; ``prior_relax_time``). Grip *below* the prior is evidence of a
+surface worse than the assumed one (a deeper film): it is kept until a measurement moves
+it, never raised by forgetting. So a controller that uses :attr:`FrictionEstimate.scale`
+gets the prior until the wheel has been near its peak, the estimate while it is, and the
+prior again a few τ after, unless the estimate had found the surface worse. At the low slip of follow-up braking on a dry runway (λ ≈ 0.5–2.5 %,
 μ ≈ 0.1–0.3 of a peak of 0.8) the estimate is not excited: it is then the prior, honestly.
 Measured in the loop (MuJoCo opt-fuzzy stops, seeds 1-2, class A, the estimator given the
 load estimator's own standard deviation and the slip formed with the tug's mean speed of
@@ -256,7 +263,7 @@ class ScalarEKF:
         self.x = xi
         self.P = (1.0 - K * H) * P0
 
-    def relax(self, prior: float, P_prior: float, phi: float) -> None:
+    def relax(self, prior: float, P_prior: float, phi: float, one_sided: bool = False) -> None:
         """Gauss–Markov step towards ``prior``: x = prior + φ·(x − prior), P = φ²·P + (1 − φ²)·P_prior.
 
         Parameters
@@ -267,8 +274,12 @@ class ScalarEKF:
             The prior (stationary) variance.
         phi : float
             exp(−T/τ), in [0, 1].
+        one_sided : bool, optional
+            Pull x only when it is above the prior (a prior that is an upper bound: what was
+            learnt below it is kept, and only P grows). Default False.
         """
-        self.x = prior + phi * (self.x - prior)
+        if not one_sided or self.x > prior:
+            self.x = prior + phi * (self.x - prior)
         self.P = phi * phi * self.P + (1.0 - phi * phi) * P_prior
 
 
@@ -380,6 +391,7 @@ class FrictionEstimator:
         self.phi = math.exp(-self.T / fp.prior_relax_time)
         self.ekf: ScalarEKF | None = None
         self.omega_prev: float | None = None
+        self.s0_prev: float | None = None
 
     def _prior(self, v: float) -> float:
         return min(max(float(self.prior_fn(v)), SCALE_MIN), SCALE_MAX)
@@ -449,7 +461,12 @@ class FrictionEstimator:
                 else:
                     ekf.P -= self.Q           # undo the prediction: the relaxation below is the model
         if not excited:
-            ekf.relax(s0, self.P0, self.phi)
+            # (4): the surface relative to the prior is carried as the prior moves with the
+            # speed, grip above it is forgotten, grip below it is kept
+            if self.s0_prev is not None and self.s0_prev != s0:
+                ekf.x = min(max(ekf.x * s0 / self.s0_prev, SCALE_MIN), SCALE_MAX)
+            ekf.relax(s0, self.P0, self.phi, one_sided=True)
+        self.s0_prev = s0
         lam_pk, mu_pk = tire_law.peak(max(v, 0.0), tire, ekf.x)
         return FrictionEstimate(scale=ekf.x, scale_var=ekf.P, excited=excited, mu_peak=float(mu_pk),
                                 slip_peak=float(lam_pk), prior=s0, mu_meas=mu_meas, slip=lam,

@@ -578,9 +578,13 @@ class FrictionEstimatorParams:
     model_rel_std: float = P(0.02, "-", "chosen: relative structural error of the steady lumped curve "
                              "against the plant's dynamic bristles (their ≈ 5-30 ms lag while the slip "
                              "moves)", check="nonnegative", bounds=(0.0, 1.0))
-    prior_relax_time: float = P(1.0, "s", "chosen: time constant with which an unexcited estimate returns "
-                                "to the conservative prior (what was learnt at the peak ages: the surface "
-                                "can change under the wheels)")
+    prior_relax_time: float = P(0.2, "s", "derived: time constant with which an unexcited estimate above the "
+                                "conservative prior returns to it (what was learnt at the peak ages: the surface "
+                                "can change under the wheels unseen, at the low slip of follow-up braking). "
+                                "Issue 18's target, a change tracked to 10 % within 0.3 s, sets it for the change "
+                                "no tyre can see, dry to the prior's film: the gap 1/s0 - 1 = 0.39 (s0 = 0.72, "
+                                "the 1 mm film at 40 km/h) decays to 10 % in 0.3 s for tau <= 0.3/ln(3.9) = 0.22 s. "
+                                "Grip learnt below the prior is not forgotten (control/friction.py, (4))")
     min_speed: float = P(1.5, "m/s", "chosen: below this tug speed no update is made (the slip's "
                          "denominator, and the wheel-speed noise in it, 0.5 % of slip at 1.5 m/s)")
     lock_speed: float = P(0.15, "m/s", "chosen: |ω|·R below which the wheel may have locked in the period "
