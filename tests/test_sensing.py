@@ -259,3 +259,25 @@ def test_clamp_load_cell_is_the_estimate_s_towing_force():
     s = OnboardSensors(_onboard(clamp_load_cell=True).sensing, 4e-3, 3, 0.01)
     reads = np.array([s.clamp_force(1e4) for _ in range(20000)]) - 1e4
     assert abs(reads.std() / 500.0 - 1.0) < 0.015        # 3/√(2n): the sampling error of σ
+
+
+def test_friction_convergence_tool_counts_the_target():
+    """tools/friction_convergence.py (the table of docs/sensing.md): a change counts as met
+    at or under 0.3 s, None (never within 10 % before the stop) as never, per engine, share
+    and condition; the slowest time ignores the nevers."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "tools" / "friction_convergence.py"
+    spec = importlib.util.spec_from_file_location("friction_convergence", path)
+    fc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fc)
+    rows = [{"condition": "patch-wet", "seed": 1, "share": 0.0, "times": {"mujoco": [0.3], "analytic": [None]}},
+            {"condition": "patch-wet", "seed": 2, "share": 0.0, "times": {"mujoco": [0.31], "analytic": [0.1]}},
+            {"condition": "dry-to-wet", "seed": 1, "share": 0.0, "times": {"mujoco": [0.0, 2.0], "analytic": []}}]
+    s = {(r["condition"], r["engine"]): r for r in fc.summarise(rows)}
+    assert (s[("patch-wet", "mujoco")]["within_target"], s[("patch-wet", "mujoco")]["slowest_s"]) == (1, 0.31)
+    assert (s[("patch-wet", "analytic")]["never"], s[("patch-wet", "analytic")]["slowest_s"]) == (1, 0.1)
+    assert (s[("dry-to-wet", "mujoco")]["changes"], s[("dry-to-wet", "mujoco")]["within_target"]) == (2, 1)
+    assert s[("dry-to-wet", "analytic")] == {"probe_share": 0.0, "condition": "dry-to-wet", "engine": "analytic",
+                                              "changes": 0, "within_target": 0, "never": 0, "slowest_s": None}
+    assert fc.main(["--share", "0"]) == 2

@@ -78,15 +78,18 @@ within 10 % in 0.27 s; ``prior_relax_time``). Grip *below* the prior is evidence
 surface worse than the assumed one (a deeper film): it is kept until a measurement moves
 it, never raised by forgetting. So a controller that uses :attr:`FrictionEstimate.scale`
 gets the prior until the wheel has been near its peak, the estimate while it is, and the
-prior again a few τ after, unless the estimate had found the surface worse. At the low slip of follow-up braking on a dry runway (λ ≈ 0.5–2.5 %,
-μ ≈ 0.1–0.3 of a peak of 0.8) the estimate is not excited: it is then the prior, honestly.
-Measured in the loop (MuJoCo opt-fuzzy stops, seeds 1-2, class A, the estimator given the
-load estimator's own standard deviation and the slip formed with the tug's mean speed of
-the step, ``control/estimator.py``): without a load sensor the load is uncertain by
-13-22 kN (10-15 %) and **no** period is excited, dry or wet: ŝ is the prior throughout
-(26 % below the dry scale). With the tyre-deflection sensors (2.0-2.5 kN) 1-9 % of the
-samples are. Follow-up braking alone does not excite the tyres: meeting a 0.3 s
-convergence target needs a load measurement *and* an excitation, the friction probe of
+prior again a few τ after, unless the estimate had found the surface worse.
+
+At the low slip of follow-up braking on a dry runway (λ ≈ 0.5–2.5 %, μ ≈ 0.1–0.3 of a
+peak of 0.8) the estimate is not excited: it is then the prior, honestly. Measured in the
+loop (MuJoCo opt-fuzzy stops, seeds 1-5, the estimator given the load estimator's own
+standard deviation and the slip formed with the tug's mean speed of the step,
+``control/estimator.py``): without a load sensor the load is uncertain by 13-22 kN
+(10-15 %) and **no** period is excited, dry or wet: ŝ is the prior throughout (26 % below
+the dry scale). With the tyre-deflection sensors (2.0-2.5 kN) 0-3 % of the samples are on
+the standard and wet runways, 4-20 % on the patch conditions. A change to the prior's film
+is then tracked by forgetting; a change to a surface below the prior (the 3 mm patch)
+needs a load measurement *and* an excitation, the friction probe of
 ``control/controllers.py`` (``ControlParams.friction_probe_share``; measured in
 docs/sensing.md), not a different filter.
 
