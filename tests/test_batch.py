@@ -218,3 +218,26 @@ def test_sigkill_of_reproduce_leaves_no_worker_and_a_stale_claim(tmp_path, paper
     assert (tmp_path / "study.partial" / batch.CLAIM_PID_FILE).read_text().strip() == str(proc.pid)
     with pytest.raises(study.StudyError, match=f"stale claim .*PID {proc.pid}, no longer running"):
         study.reproduce(paper, out, jobs=1, progress=False)
+
+
+# ------------------------------------------------------------------ deferred signals (no simulation)
+@pytest.mark.parametrize("signum, raised", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, batch.Terminated)])
+def test_signals_deferred_records_and_raises_only_at_check(signum, raised):
+    """Within the block a signal is recorded, not raised (so it cannot land inside the
+    executor's locks); check() raises what it stands for; the first signal wins; the
+    previous handlers come back afterwards."""
+    before = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
+    with batch.signals_deferred() as pending:
+        pending.check()                                   # nothing arrived: returns
+        os.kill(os.getpid(), signum)
+        other = signal.SIGTERM if signum == signal.SIGINT else signal.SIGINT
+        os.kill(os.getpid(), other)
+        for _ in range(100):                              # the handler runs at the next bytecode
+            if pending.signum is not None:
+                break
+            time.sleep(0.001)
+        assert pending.signum == signum
+        with pytest.raises(raised) as info:
+            pending.check()
+        assert type(info.value) is raised
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before

@@ -14,6 +14,8 @@
   :func:`worker_signals` is the initializer of every worker process: it ignores SIGINT
   (the parent, which gets Ctrl-C too, cancels the work and stops the workers) and takes
   SIGTERM's default action (die), so ``kill`` of a worker or of the process group works.
+  :func:`signals_deferred` records both signals instead, for the parent's pool loop to
+  act on at a safe point (never inside the executor's own locks).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from aeotts_mj.core.errors import UserError
 __all__ = [
     "MAX_JOBS", "CLAIM_PID_FILE", "EXIT_SIGINT", "EXIT_SIGTERM", "ClaimError", "Terminated",
     "pid_running", "claim_folder", "claim_file", "usable_cpus", "worker_count", "check_jobs",
-    "terminate_raises", "sigint_ignored", "worker_signals", "is_disk_full",
+    "terminate_raises", "sigint_ignored", "DeferredSignals", "signals_deferred", "worker_signals", "is_disk_full",
 ]
 
 MAX_JOBS = 1024
@@ -236,6 +238,54 @@ def sigint_ignored() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGINT, old)
+
+
+class DeferredSignals:
+    """The SIGINT or SIGTERM that arrived within :func:`signals_deferred`, acted on by
+    :meth:`check` at a point the caller chooses."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    def _record(self, signum, frame) -> None:
+        if self.signum is None:
+            self.signum = signum
+
+    def check(self) -> None:
+        """Raise what the first signal stands for, if one arrived: ``KeyboardInterrupt``
+        for SIGINT, :class:`Terminated` for SIGTERM; otherwise return."""
+        if self.signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        if self.signum is not None:
+            raise Terminated(f"signal {self.signum}")
+
+
+@contextmanager
+def signals_deferred() -> Iterator[DeferredSignals]:
+    """Within the block (main thread only), SIGINT and SIGTERM are recorded, not raised:
+    the caller polls :meth:`DeferredSignals.check`. The previous handlers come back
+    afterwards.
+
+    Why: an exception raised by a signal handler lands at any bytecode, also inside a
+    library's ``with lock:`` between the lock's acquisition and the block that releases
+    it. In ``concurrent.futures`` that leaves the executor's shutdown lock held, and the
+    cleanup's ``shutdown`` then waits for it for ever (seen once in CI: the parent of an
+    interrupted study in ``futex_do_wait``, its workers never stopped). Checked between
+    library calls, the interrupt is raised only in our own code. Off the main thread the
+    handlers cannot be set: the block then runs with the signals as they are, and
+    :meth:`check` never raises."""
+    pending = DeferredSignals()
+    try:
+        old_int = signal.signal(signal.SIGINT, pending._record)
+    except ValueError:  # not the main thread
+        yield pending
+        return
+    old_term = signal.signal(signal.SIGTERM, pending._record)
+    try:
+        yield pending
+    finally:
+        signal.signal(signal.SIGINT, old_int)
+        signal.signal(signal.SIGTERM, old_term)
 
 
 PR_SET_PDEATHSIG = 1

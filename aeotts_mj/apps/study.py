@@ -43,7 +43,7 @@ import os
 import shutil
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
@@ -52,7 +52,7 @@ import numpy as np
 
 from aeotts_mj.core.errors import UserError
 from aeotts_mj.apps import figures
-from aeotts_mj.apps.batch import CLAIM_PID_FILE, ClaimError, claim_folder, worker_count, worker_signals
+from aeotts_mj.apps.batch import CLAIM_PID_FILE, ClaimError, claim_folder, signals_deferred, worker_count, worker_signals
 from aeotts_mj.apps.comparison import compare, compare_markdown
 from aeotts_mj.apps.record import write_recording
 from aeotts_mj.control.interface import controller_factory, controller_file_label, load_controller
@@ -113,6 +113,11 @@ DISTANCE_TOLERANCE = 0.10
 """Issue 7: braking distances within 10 % of Table 4."""
 DEFAULT_OUT = Path("aeotts-out/reproduce")
 """Default output folder of ``aeotts reproduce`` (``-2``, ``-3``, ... if it exists)."""
+SIGNAL_POLL_S = 0.1
+"""How often the parent of a running study looks for a Ctrl-C or SIGTERM [s]: the signals
+are recorded and acted on between the executor's calls (``batch.signals_deferred``), so
+an interrupt stops the study at most this late, well inside the 15 s that
+tests/test_batch.py allows."""
 WORKER_STOP_S = 2.0
 """Wait for a worker process to end after SIGTERM (then SIGKILL) when a study is
 interrupted [s]: a worker dies at once on SIGTERM (its default action), the wait only
@@ -792,19 +797,27 @@ def _reproduce_into(params: Params, partial: Path, jobs: int, seed: int, record:
                 if bar:
                     bar.update(1)
         else:
-            ex = ProcessPoolExecutor(max_workers=jobs, initializer=worker_signals)
-            try:
-                futs = [ex.submit(_run_case, t) for t in tasks]
-                for f in as_completed(futs):
-                    r = f.result()
-                    collect(r)
-                    if bar:
-                        bar.set_postfix_str(f"{r.variant}/{r.condition}/{r.controller}")
-                        bar.update(1)
-            except BaseException:
-                _stop_pool(ex)
-                raise
-            ex.shutdown(wait=True)
+            with signals_deferred() as pending:
+                ex = ProcessPoolExecutor(max_workers=jobs, initializer=worker_signals)
+                try:
+                    index = {}
+                    for i, t in enumerate(tasks):
+                        index[ex.submit(_run_case, t)] = i
+                        pending.check()
+                    todo = set(index)
+                    while todo:
+                        done, todo = wait(todo, timeout=SIGNAL_POLL_S, return_when=FIRST_COMPLETED)
+                        for f in sorted(done, key=index.__getitem__):
+                            r = f.result()
+                            collect(r)
+                            if bar:
+                                bar.set_postfix_str(f"{r.variant}/{r.condition}/{r.controller}")
+                                bar.update(1)
+                        pending.check()
+                except BaseException:
+                    _stop_pool(ex)
+                    raise
+                ex.shutdown(wait=True)
     finally:
         if bar:
             bar.close()
