@@ -266,14 +266,15 @@ def signals_deferred() -> Iterator[DeferredSignals]:
     the caller polls :meth:`DeferredSignals.check`. The previous handlers come back
     afterwards.
 
-    Why: an exception raised by a signal handler lands at any bytecode, also inside a
-    library's ``with lock:`` between the lock's acquisition and the block that releases
-    it. In ``concurrent.futures`` that leaves the executor's shutdown lock held, and the
-    cleanup's ``shutdown`` then waits for it for ever (seen once in CI: the parent of an
-    interrupted study in ``futex_do_wait``, its workers never stopped). Checked between
-    library calls, the interrupt is raised only in our own code. Off the main thread the
-    handlers cannot be set: the block then runs with the signals as they are, and
-    :meth:`check` never raises."""
+    Why: an exception raised by a signal handler lands at any bytecode, also inside
+    ``concurrent.futures``' own code while it forks a worker, registers a work item or
+    holds one of its locks, and can leave the executor in a state that its shutdown and
+    the interpreter's exit (which joins the executor's thread) do not get out of. Seen once
+    in CI: the parent of an interrupted study waiting in ``futex_do_wait`` for 60 s, its two
+    workers never stopped; which of those states it was is not pinned down. Checked
+    between library calls, the interrupt is raised only in our own code. Off the main
+    thread the handlers cannot be set: the block then runs with the signals as they are,
+    and :meth:`check` never raises."""
     pending = DeferredSignals()
     try:
         old_int = signal.signal(signal.SIGINT, pending._record)
