@@ -558,3 +558,45 @@ def test_friction_probe_moves_force_to_the_rear_axle_only_onboard():
     assert b["forces"][1] == pytest.approx(share * F_tol, rel=1e-12)
     assert sum(b["forces"]) == pytest.approx(F_tol, rel=1e-12)
     assert b["slip_targets"][1] > a["slip_targets"][1] and b["slip_targets"][0] < a["slip_targets"][0]
+
+
+def test_friction_probe_takes_the_window_s_lowest_rear_load_and_stops_at_low_speed():
+    """The probe's adhesion limit is η·μ*·min(N̂2 over friction_probe_load_window), the
+    periods before the onset included (the tug's pitch swings the rear load faster than the
+    brake lag); below friction_probe_min_speed the split is the optimized one. Exact
+    arithmetic (rel 1e-12) against adhesion_limits on the window's minimum."""
+    import dataclasses
+    from aeotts_mj.control.controllers import adhesion_limits
+    from aeotts_mj.control.interface import Measurements
+    c = PARAMS.control
+    probed = dataclasses.replace(PARAMS, control=dataclasses.replace(c, friction_probe_share=1.0))
+    ctl = tune.make_tuned_controller("opt-fuzzy", probed, PERIOD)
+    plain = tune.make_tuned_controller("opt-fuzzy", PARAMS, PERIOD)
+    n_win = int(round(c.friction_probe_load_window / PERIOD)) + 1
+
+    def meas(t, N2, v=40 / 3.6):
+        m = _ci(v=v)
+        est = SimpleNamespace(**vars(m.estimate), N1=1.9e5, N2=N2, s1=0.73, s2=0.73)
+        return Measurements(t=t, t_onset=0.5, estimate=est, omega_meas=m.omega_meas,
+                            brake_pressure_Pa=m.brake_pressure_Pa, brake_torque_Nm=m.brake_torque_Nm,
+                            speed_meas=m.speed_meas, oracle=None, sensing="onboard")
+
+    # a trough of 20 kN before the onset, then 120 kN: within the window the limit is the trough's
+    t = 0.5 - PERIOD
+    _step(ctl, meas(t, 2.0e4))
+    b = None
+    bound = []
+    for k in range(n_win + 3):
+        t = 0.5 + k * PERIOD
+        _, _, b = _step(ctl, meas(t, 1.2e5))
+        _, _, a = _step(plain, meas(t, 1.2e5))
+        low = 2.0e4 if k < n_win - 1 else 1.2e5
+        F2_max = adhesion_limits(40 / 3.6, 1.9e5, low, 0.73, 0.73, PARAMS.tug_tire, c.adhesion_margin)[1]
+        expect = max(a["forces"][1], min(b["required_force"], F2_max))
+        assert b["forces"][1] == pytest.approx(expect, rel=1e-12), k
+        bound.append(b["forces"][1] < b["required_force"])
+    assert bound[0] and not bound[-1]       # the trough held the probe back, and then left the window
+    # below the probe's speed the split is the optimized one
+    v_low = 0.5 * c.friction_probe_min_speed
+    assert _step(ctl, meas(t + PERIOD, 1.2e5, v=v_low))[2]["forces"] == \
+        _step(plain, meas(t + PERIOD, 1.2e5, v=v_low))[2]["forces"]

@@ -119,6 +119,7 @@ CONTROL_CONSTANTS = {
     "ft_integral_limit": 3.0e4, "ft_rate_gain": 0.15, "ft_rate_filter": 0.02, "fuzzy_kd_td": 0.125,
     "fuzzy_load_schedule": True, "fuzzy_load_scale_max": 2.0, "fuzzy_e_max": 0.05, "fuzzy_ec_max": 2.0,
     "fuzzy_qp": 0.15, "fuzzy_qi": 0.15, "fuzzy_qd": 0.15, "friction_probe_share": 0.0,
+    "friction_probe_min_speed": 6.0, "friction_probe_load_window": 0.4,
 }
 
 

@@ -92,14 +92,19 @@ curve, where the surface scale is not observable (``control/friction.py``): the 
 estimate stays on its conservative prior. ``ControlParams.friction_probe_share`` = ρ > 0
 makes the rear axle (the lighter one while the aircraft's load transfer is small, so a
 given force is a larger μ) take at least ρ·F_tol, within its adhesion limit on the
-estimated surface::
+estimated surface and the lowest rear-load estimate of the last W =
+``friction_probe_load_window`` seconds::
 
+    F2,max = η·μ*(v, ŝ2)·min(N̂2(t − W .. t)),
     F2' = max(F2, min(ρ·F_tol, F2,max)),    F1' = F_tol − F2'
 
-The total, and so the towing force's demand, is unchanged; the two target slips follow the
-new split. It breaks the optimized distribution's locking order (front no later than rear)
-on purpose, inside the adhesion margin η; it is not applied under the oracle (nothing to
-learn). Measured in docs/sensing.md (MuJoCo and the analytic model, with the tyre-deflection
+The window covers one period of the tug's pitch, which swings the rear load faster than
+the brake lag lets the torque follow: on the present load alone the probed wheel skidded
+after the onset. Below ``friction_probe_min_speed`` the probe is off (the slip loop held
+near the bend oscillates at low speed). The total, and so the towing force's demand, is
+unchanged; the two target slips follow the new split. It breaks the optimized
+distribution's locking order (front no later than rear) on purpose, inside the adhesion
+margin η; it is not applied under the oracle (nothing to learn). Measured in docs/sensing.md (MuJoCo and the analytic model, with the tyre-deflection
 sensors: without a load measurement μ = F/N is uncertain by the load estimate's 10–15 %,
 more than any probe can resolve).
 
@@ -184,6 +189,7 @@ surface look-ups of about 1 µs each.
 
 from __future__ import annotations
 
+import collections
 import math
 import time
 from typing import Any
@@ -713,6 +719,10 @@ class FollowUpController(Controller):
         self.correction = FtCorrection.from_params(period, c) if ft_correction else None
         self.margin = float(c.adhesion_margin)
         self.probe_share = float(c.friction_probe_share)
+        self.probe_min_speed = float(c.friction_probe_min_speed)
+        self._n2_hist: collections.deque = collections.deque(
+            maxlen=int(round(float(c.friction_probe_load_window) / period)) + 1)
+        self._t_last = -math.inf
         self.tp = params.tug_tire
         self.R = float(params.tug.wheel_radius)
         self.p_per_N = self.R / float(params.brakes.tug_torque_gain)   # holding pressure per N of tyre force
@@ -753,6 +763,12 @@ class FollowUpController(Controller):
             If neither ``m.oracle`` nor the estimate gives the loads and the surface while braking.
         """
         est = m.estimate
+        N2_est = getattr(est, "N2", None)
+        if self.probe_share > 0.0 and N2_est is not None:     # the probe's load history, onset or not
+            if m.t < self._t_last:                            # a new run on this instance
+                self._n2_hist.clear()
+            self._t_last = m.t
+            self._n2_hist.append(float(N2_est))
         if est is None or m.t < m.t_onset - 1e-12:
             self.reset()
             self.detail = {"forces": (0.0, 0.0), "saturated": (False, False)}
@@ -784,7 +800,7 @@ class FollowUpController(Controller):
                 F1, F2 = distribute_average(F_tol)
             lam1, sat1 = tire_mod.inverse_slip(F1, F_N1, v, tp, s1)
             lam2, sat2 = tire_mod.inverse_slip(F2, F_N2, v, tp, s2)
-        if self.probe_share > 0.0 and oracle is None:    # the friction probe (module docstring)
+        if self.probe_share > 0.0 and oracle is None and v >= self.probe_min_speed:   # the friction probe (module docstring)
             F1, F2, lam1, sat1, lam2, sat2 = self._probe(F_tol, F1, F2, lam1, sat1, lam2, sat2, F_N1, F_N2,
                                                          v, s1, s2)
         # weight of the slip loop: 1 above v_hi, 0 below v_lo (then the holding torque alone)
@@ -819,12 +835,14 @@ class FollowUpController(Controller):
     def _probe(self, F_tol, F1, F2, lam1, sat1, lam2, sat2, F_N1, F_N2, v, s1, s2):
         """The friction probe: the rear axle takes at least ``probe_share``·F_tol, within its limit.
 
-        F2' = max(F2, min(share·F_tol, F2,max)), F1' = F_tol − F2' (the total is unchanged);
+        F2' = max(F2, min(share·F_tol, F2,max)), F1' = F_tol − F2' (the total is unchanged),
+        F2,max on the lowest rear-load estimate of the load window (module docstring);
         the target slips are recomputed for the new split. Returns the distribution's six
         outputs (F1, F2, λ1*, saturated1, λ2*, saturated2), unchanged if F2 is already larger.
         """
         tp = self.tp
-        _, F2_max, _, _ = adhesion_limits(v, F_N1, F_N2, s1, s2, tp, self.margin)
+        N2_low = min(self._n2_hist) if self._n2_hist else F_N2
+        _, F2_max, _, _ = adhesion_limits(v, F_N1, min(F_N2, N2_low), s1, s2, tp, self.margin)
         F2p = min(self.probe_share * F_tol, F2_max)
         if not F2p > F2:
             return F1, F2, lam1, sat1, lam2, sat2

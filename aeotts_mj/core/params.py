@@ -656,6 +656,21 @@ class ControlParams:
                                     "estimate is excited (control/controllers.py, 'Friction probe'). It breaks the "
                                     "optimized distribution's locking order (front no later than rear) on purpose; "
                                     "measured effect in docs/sensing.md", check="fraction", bounds=(0.0, 1.0))
+    friction_probe_min_speed: float = P(6.0, "m/s", "chosen: below this tug speed the probe is off. Held near "
+                                        "its bend, the rear wheel's slip loop oscillates at low speed (the measured "
+                                        "slip's noise grows as 1/v and the loop hands over at "
+                                        "slip_control_min_speed): with the limit at 3 m/s, 15 of 20 probed stops "
+                                        "reached slips of 0.3-0.5 at 3.5-4.3 m/s; with 6 m/s none "
+                                        "(docs/sensing.md). The estimate has little left to serve by then",
+                                        bounds=(0.0, 100.0))
+    friction_probe_load_window: float = P(0.4, "s", "chosen: the probe's adhesion limit is taken on the lowest "
+                                          "rear-load estimate of this trailing window, the onset included. 0.4 s is "
+                                          "one period of the tug's 2.7 Hz pitch (docs/decisions.md, decision 37), "
+                                          "which swings the rear load between about 20 and 115 kN after the onset, "
+                                          "faster than the 50 ms brake lag lets the torque follow: on the present "
+                                          "load the probed wheel skidded (slip above 0.3 for 30-150 ms) on 11 of "
+                                          "20 stops; 0 (the present load only) restores that",
+                                          check="nonnegative", bounds=(0.0, 10.0))
     slip_speed_floor: float = P(1.5, "m/s", "chosen: the measured slip is (v̂ − ω·R1)/max(v̂, v_floor), finite "
                                 "at standstill; below it the brake command is the holding torque of the "
                                 "demanded force alone, p = F_i·R1/G_T", symbol="v_floor")
