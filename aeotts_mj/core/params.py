@@ -668,7 +668,7 @@ class ControlParams:
                                           "one period of the tug's 2.7 Hz pitch (docs/decisions.md, decision 37), "
                                           "which swings the rear load between about 20 and 115 kN after the onset, "
                                           "faster than the 50 ms brake lag lets the torque follow: on the present "
-                                          "load the probed wheel skidded (slip above 0.3 for 30-150 ms) on 11 of "
+                                          "load the probed wheel skidded (slip above 0.3 for 60-150 ms) on 11 of "
                                           "20 stops; 0 (the present load only) restores that",
                                           check="nonnegative", bounds=(0.0, 10.0))
     slip_speed_floor: float = P(1.5, "m/s", "chosen: the measured slip is (v̂ − ω·R1)/max(v̂, v_floor), finite "
