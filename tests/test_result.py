@@ -477,3 +477,31 @@ def test_preallocation_is_what_a_capped_run_allocates(paper):
     # the default cap is far inside the budget; an hour at a 1e-5 s step (1e-4 s period) is not
     assert R.preallocation_bytes(paper.sim.max_duration, period) < R.MEMORY_BUDGET_BYTES / 1000
     assert R.preallocation_bytes(3600.0, 1e-4) > 10 * R.MEMORY_BUDGET_BYTES
+
+
+def test_onboard_metrics_convergence_counts_changes_above_the_estimator_s_speed_only():
+    """mu_convergence_time_s: a 30 % drop of the plant's μ* at 8 m/s is a change, tracked
+    from the sample it happens (the estimate follows 0.05 s later: 0.05 s, to the 0.01 s
+    sampling); the same drop at 1 m/s, below the friction estimator's min_speed (where it
+    makes no update and μ* moves with the speed itself), is not counted."""
+    from aeotts_mj.core.result import MU_CHANGE_REL, onboard_metrics
+    t = np.arange(0.0, 2.0, 0.01)
+    n = t.size
+
+    def cols(v_change):
+        v = np.where(t < 1.0, 8.0, v_change)
+        mu = np.where(t < 1.0, 0.8, 0.8 * (1.0 - 6 * MU_CHANGE_REL))
+        mu_e = np.where(t < 1.05, 0.8, mu)
+        c = {"time_s": t, "tug_speed_mps": v, "friction_excited": np.ones(n)}
+        for w in ("tug_front", "tug_rear"):
+            c[f"{w}_load_est_N"] = c[f"{w}_normal_load_N"] = np.full(n, 5e4)
+            c[f"{w}_mu_peak"], c[f"{w}_mu_peak_est"] = mu, mu_e
+        return c
+
+    w = np.ones(n, dtype=bool)
+    fast = onboard_metrics(cols(8.0), w, min_speed=1.5)["mu_convergence_time_s"]
+    assert [(x["wheel"], x["change_t_s"]) for x in fast] == [("tug_front", pytest.approx(1.0)),
+                                                             ("tug_rear", pytest.approx(1.0))]
+    assert all(x["time_s"] == pytest.approx(0.05) for x in fast)
+    assert onboard_metrics(cols(1.0), w, min_speed=1.5)["mu_convergence_time_s"] == []
+    assert len(onboard_metrics(cols(1.0), w)["mu_convergence_time_s"]) == 2      # the default counts every change

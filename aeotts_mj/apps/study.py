@@ -75,7 +75,7 @@ __all__ = [
     "summarise", "RANKING_METRICS", "ranking", "user_seed_spread", "seed_spread",
     "class_c_attribution", "brake_lag_requirement", "estimator_requirement", "ORACLE_CONDITIONS",
     "ORACLE_CONTROLLERS", "SENSING_ROWS", "SENSING_MODELS", "ORACLE_ATTRIBUTION", "ONBOARD_SENSORS",
-    "ATTRIBUTION_CONTROLLER",
+    "ATTRIBUTION_CONTROLLER", "PROBE_ROWS", "CONVERGENCE_TARGET_S",
     "ONBOARD_PEAK_RATIO_TARGET", "UNBRAKED_SHARE_TARGET", "ORACLE_METRICS", "oracle_variants", "oracle_reused",
     "oracle_controllers", "oracle_tasks", "oracle_cases", "oracle_dependence", "write_outputs",
     "report_markdown",
@@ -303,6 +303,9 @@ SENSING_ROWS = (
      "onboard with a load cell in the clamp (the towing force measured, not estimated)"),
     ("onboard+data-link", {"model": "onboard", **_NO_SENSORS, "data_link": True},
      "onboard with a data link from the aircraft (main-wheel speed and brake onset, with latency)"),
+    ("onboard+axle-deflection+probe", {"model": "onboard", **_NO_SENSORS, "axle_deflection": True},
+     "onboard with the tyre-deflection sensors and the friction probe (the rear axle takes at least "
+     "0.7 of the required force, so that the friction estimate is excited)"),
 )
 """``(label, sensing overrides, what it is)`` of the section on the oracle
 (``SensingParams``, docs/sensing.md). Each sets every field it is about, so that a row
@@ -311,9 +314,18 @@ SENSING_MODELS = ("oracle", "onboard")
 """The rows of :data:`SENSING_ROWS` run with every controller of :data:`ORACLE_CONTROLLERS`."""
 ORACLE_ATTRIBUTION = ("onboard+known-loads", "onboard+known-friction")
 """The attribution rows of :data:`SENSING_ROWS`, run with :data:`ATTRIBUTION_CONTROLLER` only."""
-ONBOARD_SENSORS = ("onboard+axle-deflection", "onboard+load-cell", "onboard+data-link")
+ONBOARD_SENSORS = ("onboard+axle-deflection", "onboard+load-cell", "onboard+data-link", "onboard+axle-deflection+probe")
 """The rows of :data:`SENSING_ROWS` with one of the optional onboard sensors, run with
 :data:`ATTRIBUTION_CONTROLLER` only: what a real sensor recovers of the gap."""
+PROBE_ROWS = {"onboard+axle-deflection+probe": 0.7}
+"""``control.friction_probe_share`` of the rows of :data:`SENSING_ROWS` that probe the
+friction (every other row sets it to 0, so that a row means the same on any base): 0.7,
+the share docs/sensing.md measures (the rear axle then works near the bend of its curve
+on the patch conditions' wet film)."""
+CONVERGENCE_TARGET_S = 0.3
+"""Issue 18: after a friction change during braking, the peak-μ estimate within 10 % of the
+plant's within this time [s] (``mu_convergence_time_s``; the study's cases are MuJoCo's,
+``tools/friction_convergence.py`` measures both engines)."""
 ATTRIBUTION_CONTROLLER = "opt-fuzzy"
 """The method of the attribution rows: the paper's proposed one, whose targets issue 18 sets."""
 ONBOARD_PEAK_RATIO_TARGET = 1.5
@@ -330,7 +342,9 @@ def oracle_variants() -> list[tuple[Variant, str]]:
     so their Ziegler-Nichols experiment is the headline's (``tune.experiment_inputs`` does
     not read ``sensing``, tests/test_study.py checks it): they are not in :func:`tuning_sets`."""
     head = {v.name: v for v in VARIANTS}[HEADLINE]
-    return [(Variant(f"{HEADLINE}+sensing-{label}", _merged(head.overrides, {"sensing": over}),
+    return [(Variant(f"{HEADLINE}+sensing-{label}",
+                     _merged(head.overrides, {"sensing": over,
+                                              "control": {"friction_probe_share": PROBE_ROWS.get(label, 0.0)}}),
                      f"{HEADLINE}, sensing {label}: {what}"), label) for label, over, what in SENSING_ROWS]
 
 
@@ -1270,6 +1284,15 @@ def _oracle_cell(ms: Sequence[dict]) -> dict[str, Any]:
             "est_within_target": bool(worst <= PAPER_EST_ERROR_PCT)}
 
 
+def _convergence(ms: Sequence[dict]) -> dict[str, Any]:
+    """The friction changes of the cases ``ms`` (``mu_convergence_time_s``) and how many the
+    estimate tracked within :data:`CONVERGENCE_TARGET_S`, never (None), and the slowest [s]."""
+    times = [c.get("time_s") for m in ms for c in (m.get("mu_convergence_time_s") or [])]
+    finite = [float(t) for t in times if t is not None]
+    return {"changes": len(times), "within_target": sum(t <= CONVERGENCE_TARGET_S for t in finite),
+            "never": len(times) - len(finite), "slowest_s": max(finite) if finite else math.nan}
+
+
 def oracle_dependence(cases: dict[tuple[str, str, str, int], dict], reused: str | None) -> dict[str, Any]:
     """What the paper's results owe to the oracle: the headline variant in every condition
     of :data:`ORACLE_CONDITIONS` over :data:`SPREAD_SEEDS`, under each sensing row of
@@ -1355,7 +1378,10 @@ def oracle_dependence(cases: dict[tuple[str, str, str, int], dict], reused: str 
                                                    for lb in ONBOARD_SENSORS},
                           "sensor_reaches_ratio_target": {lb: bool(_ratio(peak[lb], o) <= ONBOARD_PEAK_RATIO_TARGET)
                                                           for lb in ONBOARD_SENSORS},
-                          "est_error_max_pct": {lb: cells[lb]["est_error_max_pct"] for lb in labels}}
+                          "est_error_max_pct": {lb: cells[lb]["est_error_max_pct"] for lb in labels},
+                          "convergence": {lb: _convergence([cases[(lb, c, ATTRIBUTION_CONTROLLER, sd)]
+                                                            for sd in SPREAD_SEEDS])
+                                          for lb in ("onboard",) + ONBOARD_SENSORS}}
     return {"variant": HEADLINE, "seeds": list(SPREAD_SEEDS), "conditions": list(ORACLE_CONDITIONS),
             "controllers": list(ORACLE_CONTROLLERS), "attribution_controller": ATTRIBUTION_CONTROLLER,
             "sensing_rows": [{"label": label, "sensing": over, "what": what} for label, over, what in SENSING_ROWS],
@@ -1456,6 +1482,18 @@ def _oracle_markdown(od: dict[str, Any]) -> list[str]:
             L.append(f"| {c} | " + " | ".join(
                 _yes(a["sensor_reaches_ratio_target"][lb], _num(100.0 * a["sensor_gap_recovered"][lb], ".0f") + " %")
                 for lb in sensors) + " |")
+    changing = [c for c in conds if any(v["changes"] for v in od["attribution"][c].get("convergence", {}).values())]
+    if changing:
+        rows_c = list(od["attribution"][changing[0]]["convergence"])
+        L += ["", f"Friction after a change, {opt} (MuJoCo, seeds {od['seeds'][0]}-{od['seeds'][-1]}): the changes of μ* under a tug "
+              f"tyre after which the estimate came within 10 % of the plant's within {CONVERGENCE_TARGET_S:g} s, "
+              "of all changes (slowest; `tools/friction_convergence.py` measures both engines).", "",
+              "| condition | " + " | ".join(rows_c) + " |", "|---|" + "---|" * len(rows_c)]
+        for c in changing:
+            cv = od["attribution"][c]["convergence"]
+            L.append(f"| {c} | " + " | ".join(
+                f"{cv[lb]['within_target']} of {cv[lb]['changes']} ({_num(cv[lb]['slowest_s'], '.2f')} s)"
+                for lb in rows_c) + " |")
     L += [""] + _oracle_sentences(od) + [""]
     return L
 

@@ -221,7 +221,7 @@ class Result:
         out.update(estimator_metrics(c, wmask))
         out["sensing_model"] = self.meta.get("sensing_model", "oracle")
         if out["sensing_model"] == "onboard":
-            out.update(onboard_metrics(c, wmask))
+            out.update(onboard_metrics(c, wmask, float(self.meta.get("friction_min_speed_mps", 0.0))))
             onset_known = self.meta.get("onset_known_s")
             out["onset_detect_delay_s"] = (onset_known - self.brake_onset_s) if onset_known is not None else None
         sim_t = float(t[-1]) if t.size else 0.0
@@ -481,7 +481,7 @@ MU_CONVERGED_REL = 0.10
 (issue 18's target: 10 %)."""
 
 
-def onboard_metrics(c: dict[str, np.ndarray], wmask: np.ndarray) -> dict[str, Any]:
+def onboard_metrics(c: dict[str, np.ndarray], wmask: np.ndarray, min_speed: float = 0.0) -> dict[str, Any]:
     """The measures of the onboard estimates over the braking window (``aeotts run --json``).
 
     * ``load_est_rmse_N``: per tug axle, the RMS of the estimated minus the plant's normal
@@ -491,8 +491,10 @@ def onboard_metrics(c: dict[str, np.ndarray], wmask: np.ndarray) -> dict[str, An
       [%] (None if it never was excited: it then stayed on its prior);
     * ``mu_excited_pct``: the share of the window's samples in which it was excited [%];
     * ``mu_convergence_time_s``: after each change of the plant's μ* under a tug tyre by
-      more than :data:`MU_CHANGE_REL` in the window, the time until the estimate is within
-      :data:`MU_CONVERGED_REL` of it (None: not within the window).
+      more than :data:`MU_CHANGE_REL` in the window while the tug is at least ``min_speed``
+      fast, the time until the estimate is within :data:`MU_CONVERGED_REL` of it (None: not
+      within the window). Slower, the friction estimator makes no update and μ* moves with
+      the speed itself (the last samples of a stop).
 
     Parameters
     ----------
@@ -500,6 +502,9 @@ def onboard_metrics(c: dict[str, np.ndarray], wmask: np.ndarray) -> dict[str, An
         The run's columns.
     wmask : numpy.ndarray of bool
         The braking window (:meth:`Result.window`).
+    min_speed : float, optional
+        Tug speed below which a change of μ* is not counted [m/s]; a run passes the friction
+        estimator's ``min_speed`` (``FrictionEstimatorParams``). Default 0: every change.
 
     Returns
     -------
@@ -519,12 +524,13 @@ def onboard_metrics(c: dict[str, np.ndarray], wmask: np.ndarray) -> dict[str, An
     errs = []
     conv = []
     after = np.cumsum(exc) > 0
+    fast = c["tug_speed_mps"][wmask] >= min_speed
     for w in ("tug_front", "tug_rear"):
         mu, mu_e = c[f"{w}_mu_peak"][wmask], c[f"{w}_mu_peak_est"][wmask]
         rel = mu_e / mu - 1.0
         ok = after & np.isfinite(rel)
         errs.append(rel[ok])
-        jumps = np.flatnonzero(np.abs(np.diff(mu) / mu[:-1]) > MU_CHANGE_REL) + 1
+        jumps = np.flatnonzero((np.abs(np.diff(mu) / mu[:-1]) > MU_CHANGE_REL) & fast[1:]) + 1
         for j in jumps:
             within = np.flatnonzero(np.abs(rel[j:]) <= MU_CONVERGED_REL)
             conv.append({"wheel": w, "change_t_s": float(t[j]),

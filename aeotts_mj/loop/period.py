@@ -384,6 +384,7 @@ class ControlLoop:
         meta["sensing_model"] = sensing
         if onb is not None:
             meta["onset_known_s"] = t_known if math.isfinite(t_known) else None
+            meta["friction_min_speed_mps"] = float(self.params.friction_estimator.min_speed)
         result = Result(condition=self.condition.name, controller=self.controller_name, seed=self.seed,
                         columns={k_: v[:n].copy() for k_, v in cols.items()}, brake_onset_s=onset,
                         stopped=stopped, partial=bool(failure), failure=failure, wall_time_s=wall, meta=meta)
