@@ -293,3 +293,51 @@ def test_bad_construction_raises(kw):
             "prior": 0.7, **kw}
     with pytest.raises(ValueError, match="friction estimator: "):
         F.FrictionEstimator(**args)
+
+
+# ------------------------------------------------------------------ (e) the compiled step
+def _same(a: float, b: float) -> bool:
+    """Bit for bit: equal, or both NaN."""
+    return a == b or (math.isnan(a) and math.isnan(b))
+
+
+@pytest.mark.skipif(not F.compiled_friction_available(P), reason="numba is not available")
+@pytest.mark.parametrize("prior", ["wet", "dry", 0.9, 0.3, "callable"])
+def test_compiled_step_equals_the_python_code(prior, monkeypatch):
+    """The compiled step (friction._friction_step) against the Python code on 3000 random
+    but physical periods: speeds 0-30.3 m/s (above the peak table's 30 m/s too), loads 0-250
+    kN given or not with their std, torques 0-20 kN·m, slips from -5 % to 50 % around the
+    surface's peak, locked wheels, the first period. Bit for bit, the same operations in the
+    same order (the squares through pow as CPython's ``** 2``): tolerance 0, on every field
+    and on the periods after (the state). Both excited and unexcited periods, estimates
+    below and above the prior, and the table's edge must occur for the check to mean anything."""
+    pr = {"wet": F.wet_prior(TP, P.wet), "dry": F.wet_prior(TP, None),
+          "callable": lambda v: 0.8 - 0.01 * v}.get(prior, prior)
+    comp = F.FrictionEstimator(TP, R1, J3, PERIOD, SIGMA_W, FP, pr)
+    monkeypatch.setenv("AEOTTS_KERNEL", "python")
+    ref = F.FrictionEstimator(TP, R1, J3, PERIOD, SIGMA_W, FP, pr)
+    assert comp.compiled and not ref.compiled
+    rng = np.random.default_rng(7)
+    seen = {"excited": 0, "quiet": 0, "below": 0, "above": 0, "off_table": 0}
+    v = 12.0
+    for i in range(3000):
+        if i % 300 == 0:          # a new stop; the first starts above the peak table (its peak in ms a call)
+            v = 30.3 if i == 0 else float(rng.uniform(0.0, 29.0))
+        v = max(v - float(rng.uniform(0.0, 0.05)), -0.5)
+        s_true = float(rng.choice([0.3, 0.7, 1.0, 1.3]))
+        lam_pk = float(T.peak(min(max(v, 0.0), 29.0), TP, s_true)[0])
+        lam = float(rng.choice([rng.uniform(-0.05, 0.5), rng.uniform(0.6, 1.1) * lam_pk]))
+        omega = 0.0 if rng.random() < 0.03 else v * (1.0 - lam) / R1
+        load = 0.0 if rng.random() < 0.02 else float(rng.uniform(2e4, 2.5e5))
+        mu = F.steady_mu_sensitivity(min(max(lam, 0.0), 1.0), max(v, 0.0), TP, s_true)[0]   # inputs only
+        torque = max(0.0, mu * load * R1 + float(rng.normal(0.0, 200.0)))
+        load_std = None if rng.random() < 0.3 else float(rng.uniform(0.0, 0.05)) * load
+        a = comp.step(torque, omega, v, load, load_std)
+        b = ref.step(torque, omega, v, load, load_std)
+        for f in ("scale", "scale_var", "excited", "mu_peak", "slip_peak", "prior", "mu_meas", "slip",
+                  "meas_std_scale"):
+            assert _same(getattr(a, f), getattr(b, f)), (i, f, getattr(a, f), getattr(b, f))
+        seen["excited" if b.excited else "quiet"] += 1
+        seen["below" if b.scale < b.prior else "above"] += b.scale != b.prior
+        seen["off_table"] += v > T.PEAK_TABLE_V_MAX
+    assert seen["off_table"] > 5 and all(n > 20 for f, n in seen.items() if f != "off_table"), seen

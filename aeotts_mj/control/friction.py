@@ -93,7 +93,16 @@ needs a load measurement *and* an excitation, the friction probe of
 ``control/controllers.py`` (``ControlParams.friction_probe_share``; measured in
 docs/sensing.md), not a different filter.
 
-Pure Python floats (``math``); MuJoCo-free (control layer: core and laws only).
+Compiled step
+-------------
+:meth:`FrictionEstimator.step` runs as one numba call a period (:func:`_friction_step`: the
+checks, the prior, (3) or (4) and the peak, the same operations in the same order as the
+Python code, so bit for bit the same estimate; ``tests/test_friction.py``), built on first
+use by :mod:`aeotts_mj.core.compiled` (``@njit(cache=True)``; ``AEOTTS_KERNEL=python`` or no
+numba: the Python code, which stays the reference). The peak is the controller's compiled
+table look-up (``controllers._peak``); the wet prior (:func:`wet_prior`) is evaluated in the
+kernel, any other callable prior in Python. Pure Python floats (``math``) otherwise;
+MuJoCo-free (control layer: core and laws only).
 """
 
 from __future__ import annotations
@@ -102,11 +111,17 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from aeotts_mj.core.params import FrictionEstimatorParams, TireParams, WetParams
+import numpy as np
+
+from aeotts_mj.control.controllers import _curve_constants, _curve_mu, _peak
+from aeotts_mj.core import compiled as jit
+from aeotts_mj.core.params import FrictionEstimatorParams, Params, TireParams, WetParams
+from aeotts_mj.core.presets import preset
 from aeotts_mj.laws import tire as tire_law
 
 __all__ = ["SCALE_MIN", "SCALE_MAX", "IEKF_ITERATIONS", "steady_mu_sensitivity", "wheel_force",
-           "ScalarEKF", "FrictionEstimate", "wet_prior", "FrictionEstimator"]
+           "ScalarEKF", "FrictionEstimate", "wet_prior", "FrictionEstimator", "PRIOR_CONSTANT", "PRIOR_WET",
+           "PRIOR_GIVEN", "STEP_OK", "STEP_OFF_TABLE", "STEP_BAD_INPUT", "compiled_friction_available"]
 
 SCALE_MIN = 0.05
 """Lowest surface scale the estimate may take [-]: the first node of the peak table
@@ -152,19 +167,25 @@ def steady_mu_sensitivity(lam: float, v: float, tire: TireParams, scale: float) 
     (h, dh_ds, dh_dlam) : tuple of float
         μ_b [-], ∂μ_b/∂s [-] and ∂μ_b/∂λ [-].
     """
-    v_ref = v if v > tire.v_eps else tire.v_eps
-    s0, k, s2 = tire.sigma0, tire.kappa, tire.sigma2
+    return _sensitivity(lam, v, scale, tire.v_eps, tire.sigma0, tire.kappa, tire.sigma2, tire.mu_s, tire.mu_c,
+                        tire.v_s, tire.psi)
+
+
+def _sensitivity(lam, v, scale, v_eps, s0, k, s2, mu_s, mu_c, v_s, psi):
+    """:func:`steady_mu_sensitivity` on plain floats (the tyre's constants as arguments), written
+    once for the Python code and the compiled step (``core.compiled``: registered jitable)."""
+    v_ref = v if v > v_eps else v_eps
     if lam <= 0.0:
         return s2 * lam * v_ref + (s0 / k) * lam, 0.0, s0 / k + s2 * v_ref
-    dmu = tire.mu_s - tire.mu_c
-    x = lam * v_ref / tire.v_s
-    e = math.exp(-(x ** tire.psi))
-    g = scale * (tire.mu_c + dmu * e)
+    dmu = mu_s - mu_c
+    x = lam * v_ref / v_s
+    e = math.exp(-(x ** psi))
+    g = scale * (mu_c + dmu * e)
     a = s0 * lam
     b = k * (1.0 - lam)
     D = a / g + b
     mu1 = a / D
-    dg = -scale * dmu * e * tire.psi * x ** (tire.psi - 1.0) * v_ref / tire.v_s
+    dg = -scale * dmu * e * psi * x ** (psi - 1.0) * v_ref / v_s
     # d(a/D)/dλ = (a'·D − a·D')/D², a' = σ0, D' = σ0/g − a·g'/g² − κ
     dD = s0 / g - a * dg / (g * g) - k
     dmu1 = (s0 * D - a * dD) / (D * D)
@@ -339,9 +360,21 @@ def wet_prior(tire: TireParams, wet: WetParams) -> Callable[[float], float]:
     callable
         v [m/s] ↦ ``tire.surface_scale(v, tire, wet)`` [-].
     """
-    def prior(v: float) -> float:
-        return float(tire_law.surface_scale(abs(float(v)), tire, wet))
-    return prior
+    return _WetPrior(tire, wet)
+
+
+class _WetPrior:
+    """v ↦ ``tire.surface_scale(|v|, tire, wet)``, the callable of :func:`wet_prior`; a class
+    so that :class:`FrictionEstimator` can hand its film to the compiled step."""
+
+    __slots__ = ("tire", "wet")
+
+    def __init__(self, tire: TireParams, wet: WetParams):
+        self.tire = tire
+        self.wet = wet
+
+    def __call__(self, v: float) -> float:
+        return float(tire_law.surface_scale(abs(float(v)), self.tire, self.wet))
 
 
 def _check(name: str, x: float, nonnegative: bool = False) -> float:
@@ -374,6 +407,13 @@ class FrictionEstimator:
         The estimator's constants.
     prior : float or callable
         The conservative prior s0 [-], or v [m/s] ↦ s0 (:func:`wet_prior`).
+
+    Attributes
+    ----------
+    compiled : bool
+        Whether :meth:`step` runs the compiled step (module docstring, "Compiled step"; the
+        default where numba works). Its state is then a vector of its own, and ``ekf``,
+        ``omega_prev``, ``s0_prev`` (the Python code's state) stay unset.
     """
 
     def __init__(self, tire: TireParams, radius: float, inertia: float, period: float, omega_std: float,
@@ -395,6 +435,26 @@ class FrictionEstimator:
         self.ekf: ScalarEKF | None = None
         self.omega_prev: float | None = None
         self.s0_prev: float | None = None
+        # the compiled step (_friction_step, module docstring "Compiled step"): the constants,
+        # the kind of prior it can evaluate itself, its state and its output
+        if isinstance(prior, _WetPrior) and prior.wet is not None and prior.wet.film_thickness > 0.0:
+            kind, p1, p2 = PRIOR_WET, tire_law.film_factor(prior.wet), tire_law.hydroplaning_speed(prior.tire)
+        elif isinstance(prior, _WetPrior):
+            kind, p1, p2 = PRIOR_CONSTANT, 1.0, 0.0          # dry (surface_scale's 1.0)
+        elif not callable(prior):
+            kind, p1, p2 = PRIOR_CONSTANT, float(prior), 0.0
+        else:
+            kind, p1, p2 = PRIOR_GIVEN, 0.0, 0.0
+        self._prior_kind = kind
+        self._c = np.array([self.R, self.J, self.T, self.sw, self.Q, self.P0, self.phi, fp.min_speed,
+                            fp.lock_speed, fp.load_rel_std, fp.torque_rel_std, fp.speed_std, fp.model_rel_std,
+                            fp.excitation_std, kind, p1, p2, tire_law.HYDROPLANING_EXPONENT, SCALE_MIN, SCALE_MAX,
+                            IEKF_ITERATIONS, 2.0, tire.v_eps, tire.sigma0, tire.kappa, tire.sigma2, tire.mu_s,
+                            tire.mu_c, tire.v_s, tire.psi], dtype=float)
+        self._k, self._table = _curve_constants(tire)
+        self._state = np.zeros(len(_STATE_NAMES))
+        self._out = np.zeros(len(_OUT_NAMES))
+        self.compiled = jit.compiled_wanted() and _friction_kernel(self._k, self._table) is not None
 
     def _prior(self, v: float) -> float:
         return min(max(float(self.prior_fn(v)), SCALE_MIN), SCALE_MAX)
@@ -425,6 +485,39 @@ class FrictionEstimator:
         ValueError
             A non-finite input, or a negative torque, load or load_std.
         """
+        if self.compiled:
+            e = self._step_compiled(torque, omega, v, load, load_std)
+            if e is not None:
+                return e
+        return self._step_python(torque, omega, v, load, load_std)
+
+    def _step_compiled(self, torque, omega, v, load, load_std) -> FrictionEstimate | None:
+        """:meth:`step` in one call of the compiled :func:`_friction_step`; None where the
+        Python code must run instead (a bad input: it raises the error)."""
+        if self._prior_kind == PRIOR_GIVEN:      # the caller's prior, taken after the checks as the reference does
+            torque = _check("torque", torque, nonnegative=True)
+            omega = _check("omega", omega)
+            v = _check("v", v)
+            load = _check("load", load, nonnegative=True)
+            if load_std is not None:
+                load_std = _check("load_std", load_std, nonnegative=True)
+            s_given = float(self.prior_fn(v))
+        else:
+            s_given = 0.0
+        out = self._out
+        code = _KERNEL[0](float(torque), float(omega), float(v), float(load), load_std is not None,
+                          0.0 if load_std is None else float(load_std), s_given, self._c, self._state,
+                          self._k, self._table, out)
+        if code == STEP_BAD_INPUT:
+            return None
+        x, P, excited, mu_pk, lam_pk, s0, mu_meas, lam, sig_s = out.tolist()
+        if code == STEP_OFF_TABLE:               # the peak off the table: maximised directly
+            lam_pk, mu_pk = tire_law.peak(max(float(v), 0.0), self.tire, x)
+        return FrictionEstimate(scale=x, scale_var=P, excited=excited != 0.0, mu_peak=float(mu_pk),
+                                slip_peak=float(lam_pk), prior=s0, mu_meas=mu_meas, slip=lam, meas_std_scale=sig_s)
+
+    def _step_python(self, torque, omega, v, load, load_std) -> FrictionEstimate:
+        """:meth:`step` in Python floats: the reference of the compiled step."""
         torque = _check("torque", torque, nonnegative=True)
         omega = _check("omega", omega)
         v = _check("v", v)
@@ -474,3 +567,160 @@ class FrictionEstimator:
         return FrictionEstimate(scale=ekf.x, scale_var=ekf.P, excited=excited, mu_peak=float(mu_pk),
                                 slip_peak=float(lam_pk), prior=s0, mu_meas=mu_meas, slip=lam,
                                 meas_std_scale=sig_s)
+
+
+# ------------------------------------------------ the compiled step
+PRIOR_CONSTANT, PRIOR_WET, PRIOR_GIVEN = 0, 1, 2
+"""Kinds of prior the compiled step knows: a constant; the wet film's
+``tire.surface_scale`` (:func:`wet_prior`), evaluated in the kernel; any other callable,
+evaluated in Python and passed in."""
+
+STEP_OK, STEP_OFF_TABLE, STEP_BAD_INPUT = 0, 1, 2
+"""Return codes of :func:`_friction_step`: done; done but the peak's speed is off the peak
+table (above ``tire.PEAK_TABLE_V_MAX``: the caller maximises the curve directly, as
+``tire.peak`` does); a non-finite or negative input, nothing done (the caller runs the Python
+code, which raises the error)."""
+
+_STATE_NAMES = ("x", "P", "K", "y", "omega_prev", "s0_prev", "started", "has_omega_prev", "has_s0_prev")
+"""The compiled step's state vector: the :class:`ScalarEKF`'s x, P, K, y, the last wheel-speed
+reading and the last prior, with flags for 'the filter exists' and 'there is a last reading / prior'."""
+
+_OUT_NAMES = ("scale", "scale_var", "excited", "mu_peak", "slip_peak", "prior", "mu_meas", "slip",
+              "meas_std_scale")
+"""The compiled step's output vector: the :class:`FrictionEstimate` fields in order."""
+
+
+def _clip(x, lo, hi):  # pragma: no cover (runs compiled)
+    """min(max(x, lo), hi) with Python's min/max semantics (the first argument on ties)."""
+    x = lo if lo > x else x
+    return hi if hi < x else x
+
+
+def _friction_step(torque, omega, v, load, has_load_std, load_std, s_given, c, st, k, table, out):  # pragma: no cover
+    """One :meth:`FrictionEstimator.step` (``_step_python``) in one compiled call, the same
+    operations in the same order (``tests/test_friction.py`` compares them bit for bit).
+
+    ``c`` the constants (``FrictionEstimator._c``), ``st`` the state (:data:`_STATE_NAMES`,
+    updated in place), ``k``, ``table`` the tyre's curve and peak table
+    (``controllers._curve_constants``), ``out`` the estimate (:data:`_OUT_NAMES`). Squares
+    are ``x ** c[21]`` (c[21] = 2.0 at run time): CPython's ``x ** 2`` calls the C library's
+    pow, which differs from x·x in the last bit for about 1 argument in 1000, and a constant
+    exponent would let LLVM fold it to x·x. Returns a ``STEP_*`` code.
+    """
+    if not (math.isfinite(torque) and math.isfinite(omega) and math.isfinite(v) and math.isfinite(load)):
+        return 2
+    if torque < 0.0 or load < 0.0:
+        return 2
+    if has_load_std and not (math.isfinite(load_std) and load_std >= 0.0):
+        return 2
+    R, J, T, sw, Q, P0, phi = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
+    two = c[21]
+    lo, hi = c[18], c[19]
+    kind = c[14]
+    if kind == 0.0:
+        s_raw = c[15]
+    elif kind == 1.0:
+        av = abs(v)
+        xw = (abs(av) / c[16]) ** c[17]
+        y1 = 1.0 - xw
+        s_raw = c[15] * (y1 if y1 > 0.0 else 0.0)
+    else:
+        s_raw = s_given
+    s0 = _clip(s_raw, lo, hi)
+    if st[6] == 0.0:
+        st[0], st[1], st[2], st[3] = s0, P0, 0.0, 0.0
+        st[6] = 1.0
+    x, P = st[0], st[1]
+    mu_meas = math.nan
+    lam = math.nan
+    sig_s = math.inf
+    excited = False
+    has_wp = st[7] != 0.0
+    wp = st[4]
+    st[4] = omega
+    st[7] = 1.0
+    if has_wp and load > 0.0:
+        F = wheel_force(torque, wp, omega, T, J, R)
+        mu_meas = F / load
+        wbar = 0.5 * (wp + omega)
+        usable = v >= c[7] and abs(wp) * R >= c[8] and abs(omega) * R >= c[8]
+        if v > 0.0:
+            lam = (v - wbar * R) / v
+        if usable and 0.0 < lam < 1.0:
+            P += Q
+            h, H, H_lam = _sensitivity(lam, v, x, c[22], c[23], c[24], c[25], c[26], c[27], c[28], c[29])
+            sN = c[9] * load if not has_load_std else load_std
+            var_F = (2.0 * (J * sw / T) ** two + (c[10] * torque) ** two) / R ** two
+            var_lam = (R * sw) ** two / (2.0 * v * v) + (wbar * R * c[11] / (v * v)) ** two
+            am, ah = abs(mu_meas), abs(h)
+            mu_ref = ah if ah > am else am
+            Rm = (var_F / load ** two + (mu_ref * sN / load) ** two + H_lam ** two * var_lam
+                  + (c[12] * mu_ref) ** two)
+            sig_s = math.sqrt(Rm) / abs(H) if H != 0.0 else math.inf
+            if sig_s <= c[13]:
+                excited = True
+                # ScalarEKF.update, iterated (IEKF_ITERATIONS)
+                x0, Pm = x, P
+                xi = x0
+                K = 0.0
+                Hi = 0.0
+                n_it = int(c[20])
+                for _ in range(n_it if n_it > 1 else 1):
+                    hi_, Hi, _dl = _sensitivity(lam, v, xi, c[22], c[23], c[24], c[25], c[26], c[27], c[28], c[29])
+                    K = Pm * Hi / (Hi * Hi * Pm + Rm)
+                    xi = _clip(x0 + K * (mu_meas - hi_ - Hi * (x0 - xi)), lo, hi)
+                h0, _d1, _d2 = _sensitivity(lam, v, x0, c[22], c[23], c[24], c[25], c[26], c[27], c[28], c[29])
+                st[3] = mu_meas - h0
+                st[2] = K
+                x = xi
+                P = (1.0 - K * Hi) * Pm
+            else:
+                P -= Q
+    if not excited:
+        if st[8] != 0.0 and st[5] != s0:
+            x = _clip(x * s0 / st[5], lo, hi)
+        # ScalarEKF.relax(s0, P0, phi, one_sided=True)
+        if x > s0:
+            x = s0 + phi * (x - s0)
+        P = phi * phi * P + (1.0 - phi * phi) * P0
+    st[0], st[1] = x, P
+    st[5] = s0
+    st[8] = 1.0
+    vp = 0.0 if 0.0 > v else v
+    lam_pk, mu_pk, ok = _peak(vp, x, k, table)
+    out[0], out[1], out[2], out[3], out[4] = x, P, 1.0 if excited else 0.0, mu_pk, lam_pk
+    out[5], out[6], out[7], out[8] = s0, mu_meas, lam, sig_s
+    return 0 if ok else 1
+
+
+_KERNEL = [None]          # the compiled _friction_step once built (None before, False if it cannot be)
+
+
+def _friction_kernel(k: np.ndarray, table: np.ndarray):
+    """:func:`_friction_step` compiled (``core.compiled.compile_kernel``; the first call
+    compiles it on a problem of the curve ``k``, ``table``), or None."""
+    if _KERNEL[0] is None:
+        c = np.ones(30)
+        c[14], c[20], c[21] = PRIOR_CONSTANT, IEKF_ITERATIONS, 2.0
+        _KERNEL[0] = jit.compile_kernel(
+            "friction estimator", _friction_step,
+            (1.0e4, 30.0, 10.0, 1.0e5, False, 0.0, 0.0, c, np.zeros(len(_STATE_NAMES)), k, table,
+             np.zeros(len(_OUT_NAMES))),
+            jitable=(_clip, _sensitivity, wheel_force, _curve_mu, _peak)) or False
+    return _KERNEL[0] or None
+
+
+def compiled_friction_available(params: Params | None = None) -> bool:
+    """Whether :class:`FrictionEstimator` runs its compiled step.
+
+    True when numba is importable, :func:`_friction_step` compiles (the first call compiles
+    it, a few seconds in a fresh install, well under one from numba's cache later) and
+    ``AEOTTS_KERNEL`` does not ask for Python.
+
+    Parameters
+    ----------
+    params : Params, optional
+        Its tug tyre is the curve the first compilation runs on (default: the default preset's).
+    """
+    tp = (params or preset()).tug_tire
+    return jit.compiled_wanted() and _friction_kernel(*_curve_constants(tp)) is not None
