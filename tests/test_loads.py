@@ -139,3 +139,66 @@ def test_against_the_mujoco_plant_loads():
         rmse_q = float(np.sqrt(np.mean((eq[m, i] - y[m]) ** 2)))
         assert rmse_d < bound, (col, rmse_d)
         assert rmse_d < 0.5 * rmse_q, (col, rmse_d, rmse_q)
+
+
+# ------------------------------------------------------------------ the compiled step
+def _fields(e):
+    return (e.front, e.rear, e.clamp, e.main, e.front_var, e.rear_var, e.clamp_var)
+
+
+@pytest.mark.skipif(not L.compiled_loads_available(), reason="numba is not available")
+@pytest.mark.parametrize("dynamic", [True, False])
+def test_compiled_step_equals_the_python_code(dynamic, monkeypatch):
+    """The compiled step (loads._load_step) against the Python code on 3000 random but
+    physical periods: decelerations to -6 m/s² and accelerations to 2 m/s², clamp forces of
+    ±150 kN, input variances zero or not, the tyre deflections absent, given or negative
+    (a wheel in the air). Bit for bit (the same operations in the same order; the pitch mode,
+    (1)-(2) and the fusion are the same functions): tolerance 0, on the loads, their variances
+    and the pitch mode's state."""
+    comp = L.LoadEstimator(P, LP, PERIOD, dynamic=dynamic)
+    monkeypatch.setenv("AEOTTS_KERNEL", "python")
+    ref = L.LoadEstimator(P, LP, PERIOD, dynamic=dynamic)
+    assert comp.compiled and not ref.compiled
+    rng = np.random.default_rng(3)
+    d0f, d0r = 6.5e4 / GEO.k1, 4.5e4 / GEO.k2               # deflections of some tens of kN
+    for i in range(3000):
+        a1, a2 = float(rng.uniform(-6.0, 2.0)), float(rng.uniform(-4.0, 1.0))
+        Ft = float(rng.uniform(-1.5e5, 1.5e5))
+        var = (0.0, 0.0, 0.0) if rng.random() < 0.2 else tuple(float(x) for x in rng.uniform(0.0, [0.5, 0.5, 4e8]))
+        df = None if rng.random() < 0.3 else float(rng.uniform(-0.2, 3.0)) * d0f
+        dr = None if rng.random() < 0.3 else float(rng.uniform(-0.2, 3.0)) * d0r
+        a = comp.step(a1, a2, Ft, var, deflection_front=df, deflection_rear=dr)
+        b = ref.step(a1, a2, Ft, var, deflection_front=df, deflection_rear=dr)
+        assert _fields(a) == _fields(b), (i, _fields(a), _fields(b))
+        assert (comp.x, comp.xdot) == (ref.x, ref.xdot), i
+    assert comp.x != 0.0 or not dynamic
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not L.compiled_loads_available(), reason="numba is not available")
+def test_compiled_estimators_leave_an_onboard_run_unchanged(monkeypatch):
+    """A MuJoCo onboard run with the tyre-deflection sensors (standard, opt-fuzzy, seed 1,
+    1.5 s: 1 s of braking, the friction probe on so that the friction estimate is excited)
+    with the compiled load and friction steps against the same run with their Python code
+    (the UKF's and the controller's kernels compiled in both): every recorded column bit for
+    bit (tolerance 0; both steps are bit for bit on their own, tests above and
+    tests/test_friction.py)."""
+    from aeotts_mj.control import friction
+    from aeotts_mj.core.params import apply_overrides
+    from aeotts_mj.loop.simulation import Simulation
+    p = apply_overrides(preset("paper"), {"sensing": {"model": "onboard", "axle_deflection": True},
+                                          "control": {"friction_probe_share": 0.7}})
+    assert friction.compiled_friction_available(p)
+    runs = []
+    for python in (False, True):
+        if python:                           # the kernels unavailable: the estimators run their Python code
+            monkeypatch.setattr(L, "_KERNEL", [False])
+            monkeypatch.setattr(friction, "_KERNEL", [False])
+        sim = Simulation(p, "standard", "opt-fuzzy", 1)
+        assert sim.estimator._loads.compiled is not python and sim.estimator._fric[0].compiled is not python
+        runs.append(sim.run(1.5).columns)
+    c, r = runs
+    assert np.nansum(c["friction_excited"]) > 0
+    assert set(c) == set(r)
+    for k in c:
+        assert np.array_equal(np.asarray(c[k]), np.asarray(r[k]), equal_nan=True), k

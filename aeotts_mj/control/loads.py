@@ -69,6 +69,14 @@ a tug tyre gives F_d = k·δ (k the tyre's radial stiffness; its damping term c�
 unbiased combination of two independent estimates)::
 
     F̂ = (F_m/σ_m² + F_d/σ_d²)/(1/σ_m² + 1/σ_d²),      σ̂² = 1/(1/σ_m² + 1/σ_d²)         (3)
+
+Compiled step
+-------------
+:meth:`LoadEstimator.step` runs as one numba call a period (:func:`_load_step`: the checks,
+(1)–(4) and the fusion (3), the same operations in the same order as the Python code, which
+share :func:`_quasi_static`, :func:`_pitch_advance` and :func:`fuse` with it, so bit for bit
+the same loads; ``tests/test_loads.py``), built on first use by :mod:`aeotts_mj.core.compiled`
+(``@njit(cache=True)``; ``AEOTTS_KERNEL=python`` or no numba: the Python code, the reference).
 """
 
 from __future__ import annotations
@@ -76,10 +84,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
+from aeotts_mj.core import compiled as jit
 from aeotts_mj.core.params import G, LoadEstimatorParams, Params
 
 __all__ = ["PITCH_SUBSTEPS", "LoadGeometry", "geometry", "pitch_mode", "LoadEstimate", "quasi_static_loads",
-           "load_gradients", "fuse", "LoadEstimator"]
+           "load_gradients", "fuse", "LoadEstimator", "compiled_loads_available"]
 
 PITCH_SUBSTEPS = 10
 """Semi-implicit Euler steps of the pitch-mode filter (4) per control period: 1 ms at 100 Hz,
@@ -179,14 +190,19 @@ def quasi_static_loads(geo: LoadGeometry, a1: float, a2: float, Ft: float) -> tu
     Ft : float
         Clamp (towing) force, > 0 when the tug pulls [N].
     """
-    g = geo.g
-    L = geo.l4 + geo.l5
-    fgf = geo.m3 * g + (geo.l5 * geo.m2 * g - a2 * (geo.h2 * geo.m2 + geo.h_n * geo.m3 + geo.R2 * geo.m4)
-                        + geo.h_n * Ft) / L
-    W = geo.l1 + geo.lr
-    front = (geo.lr * geo.m1 * g + geo.l3 * fgf - geo.h * geo.m1 * a1 - geo.h_n * Ft) / W
-    rear = geo.m1 * g + fgf - front
-    main = (geo.m2 + geo.m3 + geo.m4) * g - fgf
+    return _quasi_static(a1, a2, Ft, geo.m1, geo.m2, geo.m3, geo.m4, geo.h, geo.h2, geo.h_n, geo.R2, geo.l1,
+                         geo.lr, geo.l3, geo.l4, geo.l5, geo.g)
+
+
+def _quasi_static(a1, a2, Ft, m1, m2, m3, m4, h, h2, h_n, R2, l1, lr, l3, l4, l5, g):
+    """:func:`quasi_static_loads` on plain floats (the geometry as arguments), written once
+    for the Python code and the compiled step (``core.compiled``: registered jitable)."""
+    L = l4 + l5
+    fgf = m3 * g + (l5 * m2 * g - a2 * (h2 * m2 + h_n * m3 + R2 * m4) + h_n * Ft) / L
+    W = l1 + lr
+    front = (lr * m1 * g + l3 * fgf - h * m1 * a1 - h_n * Ft) / W
+    rear = m1 * g + fgf - front
+    main = (m2 + m3 + m4) * g - fgf
     return front, rear, fgf, main
 
 
@@ -264,6 +280,12 @@ class LoadEstimator:
     dynamic : bool, optional
         Pass the clamp's load transfer through the aircraft's pitch mode (4) (default);
         False gives the quasi-static (1)–(2).
+
+    Attributes
+    ----------
+    compiled : bool
+        Whether :meth:`step` runs the compiled step (module docstring, "Compiled step"; the
+        default where numba works).
     """
 
     def __init__(self, p: Params, lp: LoadEstimatorParams, period: float, dynamic: bool = True):
@@ -276,18 +298,40 @@ class LoadEstimator:
         self.wn, self.zeta = pitch_mode(p)
         self.h = period / PITCH_SUBSTEPS
         self.F0 = quasi_static_loads(self.geo, 0.0, 0.0, 0.0)[2]
-        self.x = 0.0                   # the mode's state: ΔF_GF of the spring, and its rate
-        self.xdot = 0.0
+        self._state = np.zeros(2)      # the mode's state: ΔF_GF of the spring, and its rate (x, xdot)
+        # the compiled step (_load_step, module docstring "Compiled step"): its constants and output
+        geo, g = self.geo, self.grad
+        self._var_d = (lp.deflection_std * geo.k1) ** 2, (lp.deflection_std * geo.k2) ** 2
+        self._c = np.array([geo.m1, geo.m2, geo.m3, geo.m4, geo.h, geo.h2, geo.h_n, geo.R2, geo.l1, geo.lr, geo.l2,
+                            geo.l3, geo.l4, geo.l5, geo.k1, geo.k2, geo.g, *g[0], *g[1], *g[2], lp.model_std_front,
+                            lp.model_std_rear, lp.model_std_clamp, *self._var_d, self.wn, self.zeta, self.h,
+                            self.F0, 1.0 if self.dynamic else 0.0, PITCH_SUBSTEPS], dtype=float)
+        self._out = np.zeros(7)
+        self.compiled = jit.compiled_wanted() and _load_kernel() is not None
+
+    @property
+    def x(self) -> float:
+        """The pitch mode's state: ΔF_GF of its spring [N] (held in the vector the compiled step updates)."""
+        return float(self._state[0])
+
+    @x.setter
+    def x(self, value: float) -> None:
+        self._state[0] = value
+
+    @property
+    def xdot(self) -> float:
+        """The rate of :attr:`x` [N/s]."""
+        return float(self._state[1])
+
+    @xdot.setter
+    def xdot(self, value: float) -> None:
+        self._state[1] = value
 
     def _pitch(self, dF_qs: float) -> float:
         """Advance (4) over one period with ΔF_GF,qs held; ΔF_GF at its end [N]."""
-        w, z, h = self.wn, self.zeta, self.h
-        x, v = self.x, self.xdot
-        for _ in range(PITCH_SUBSTEPS):
-            v += h * (w * w * (dF_qs - x) - 2.0 * z * w * v)
-            x += h * v
+        x, v, dF = _pitch_advance(self.x, self.xdot, dF_qs, self.wn, self.zeta, self.h, PITCH_SUBSTEPS)
         self.x, self.xdot = x, v
-        return x + 2.0 * z / w * v
+        return dF
 
     def step(self, a1: float, a2: float, Ft: float, var_inputs: tuple[float, float, float] = (0.0, 0.0, 0.0),
              deflection_front: float | None = None, deflection_rear: float | None = None) -> LoadEstimate:
@@ -310,6 +354,16 @@ class LoadEstimator:
         ValueError
             A non-finite input or a negative variance.
         """
+        if self.compiled and len(var_inputs) == 3:
+            va1, va2, vft = var_inputs
+            out = self._out
+            if _KERNEL[0](float(a1), float(a2), float(Ft), float(va1), float(va2), float(vft),
+                          deflection_front is not None, 0.0 if deflection_front is None else float(deflection_front),
+                          deflection_rear is not None, 0.0 if deflection_rear is None else float(deflection_rear),
+                          self._c, self._state, out) == 0:
+                f, r, c, m, vf, vr, vc = out.tolist()
+                return LoadEstimate(front=f, rear=r, clamp=c, main=m, front_var=vf, rear_var=vr, clamp_var=vc)
+        # the Python code: the reference (and a bad input's error)
         vals = (a1, a2, Ft) + tuple(var_inputs)
         if not all(math.isfinite(float(x)) for x in vals):
             raise ValueError(f"load estimator: inputs must be finite, got a1={a1!r}, a2={a2!r}, Ft={Ft!r}, "
@@ -328,7 +382,7 @@ class LoadEstimator:
         var = []
         for row, sm in zip(self.grad, (lp.model_std_front, lp.model_std_rear, lp.model_std_clamp)):
             var.append(sm * sm + sum(gi * gi * vi for gi, vi in zip(row, var_inputs)))
-        var_d = (lp.deflection_std * self.geo.k1) ** 2, (lp.deflection_std * self.geo.k2) ** 2
+        var_d = self._var_d
         for i, (d, k) in enumerate(((deflection_front, self.geo.k1), (deflection_rear, self.geo.k2))):
             if d is None:
                 continue
@@ -341,3 +395,80 @@ class LoadEstimator:
                 rear = x
         return LoadEstimate(front=front, rear=rear, clamp=clamp, main=main,
                             front_var=var[0], rear_var=var[1], clamp_var=var[2])
+
+
+# ------------------------------------------------ the compiled step
+def _pitch_advance(x, v, dF_qs, w, z, h, n):
+    """(x, ẋ, ΔF_GF) after ``n`` semi-implicit Euler steps of (4) from (x, ẋ) with ΔF_GF,qs held:
+    the arithmetic of :meth:`LoadEstimator._pitch`, written once (registered jitable)."""
+    for _ in range(n):
+        v += h * (w * w * (dF_qs - x) - 2.0 * z * w * v)
+        x += h * v
+    return x, v, x + 2.0 * z / w * v
+
+
+def _load_step(a1, a2, Ft, va1, va2, vft, has_df, df, has_dr, dr, c, st, out):  # pragma: no cover (runs compiled)
+    """One :meth:`LoadEstimator.step` in one compiled call, the same operations in the same
+    order (``tests/test_loads.py`` compares them bit for bit). ``c`` the constants
+    (``LoadEstimator._c``), ``st`` the pitch mode's (x, ẋ), updated in place, ``out`` the
+    :class:`LoadEstimate` fields in order. Returns 0, or 1 for a non-finite or negative input
+    with nothing done (the caller runs the Python code, which raises the error)."""
+    if not (math.isfinite(a1) and math.isfinite(a2) and math.isfinite(Ft) and math.isfinite(va1)
+            and math.isfinite(va2) and math.isfinite(vft)):
+        return 1
+    if va1 < 0.0 or va2 < 0.0 or vft < 0.0:
+        return 1
+    if (has_df and not math.isfinite(df)) or (has_dr and not math.isfinite(dr)):
+        return 1
+    m1, g, l1, lr, l3 = c[0], c[16], c[8], c[9], c[11]
+    front, rear, clamp, main = _quasi_static(a1, a2, Ft, m1, c[1], c[2], c[3], c[4], c[5], c[6], c[7], l1, lr,
+                                             l3, c[12], c[13], g)
+    if c[35] != 0.0:                      # dynamic: the clamp's transfer through the pitch mode (4)
+        F0 = c[34]
+        x, v, dF = _pitch_advance(st[0], st[1], clamp - F0, c[31], c[32], c[33], int(c[36]))
+        st[0], st[1] = x, v
+        clamp_dyn = F0 + dF
+        front += l3 * (clamp_dyn - clamp) / (l1 + lr)
+        rear = m1 * g + clamp_dyn - front
+        main += clamp - clamp_dyn
+        clamp = clamp_dyn
+    # the variances: σ_m² + Σ g_i²·var_i (Python's sum: from 0, left to right)
+    var0 = c[26] * c[26] + (0.0 + c[17] * c[17] * va1 + c[18] * c[18] * va2 + c[19] * c[19] * vft)
+    var1 = c[27] * c[27] + (0.0 + c[20] * c[20] * va1 + c[21] * c[21] * va2 + c[22] * c[22] * vft)
+    var2 = c[28] * c[28] + (0.0 + c[23] * c[23] * va1 + c[24] * c[24] * va2 + c[25] * c[25] * vft)
+    if has_df:
+        front, var0 = fuse(front, var0, c[14] * (0.0 if 0.0 > df else df), c[29])
+    if has_dr:
+        rear, var1 = fuse(rear, var1, c[15] * (0.0 if 0.0 > dr else dr), c[30])
+    out[0], out[1], out[2], out[3] = front, rear, clamp, main
+    out[4], out[5], out[6] = var0, var1, var2
+    return 0
+
+
+_C_NAMES = ("m1", "m2", "m3", "m4", "h", "h2", "h_n", "R2", "l1", "lr", "l2", "l3", "l4", "l5", "k1", "k2", "g",
+            "dfront_da1", "dfront_da2", "dfront_dFt", "drear_da1", "drear_da2", "drear_dFt", "dclamp_da1",
+            "dclamp_da2", "dclamp_dFt", "model_std_front", "model_std_rear", "model_std_clamp", "var_deflection_front",
+            "var_deflection_rear", "wn", "zeta", "h_pitch", "F0", "dynamic", "pitch_substeps")
+"""Order of the compiled step's constant vector (``LoadEstimator._c``): the :class:`LoadGeometry`,
+the rows of :func:`load_gradients`, the model's standard deviations [N], the deflection's
+load variances [N²], the pitch mode (ω_n [rad/s], ζ, the substep [s], the static clamp load
+F0 [N]), whether it is used, and :data:`PITCH_SUBSTEPS`."""
+
+_KERNEL = [None]          # the compiled _load_step once built (None before, False if it cannot be)
+
+
+def _load_kernel():
+    """:func:`_load_step` compiled (``core.compiled.compile_kernel``), or None."""
+    if _KERNEL[0] is None:
+        c = np.ones(len(_C_NAMES))
+        _KERNEL[0] = jit.compile_kernel(
+            "load estimator", _load_step,
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, 0.0, False, 0.0, c, np.zeros(2), np.zeros(7)),
+            jitable=(_quasi_static, _pitch_advance, fuse)) or False
+    return _KERNEL[0] or None
+
+
+def compiled_loads_available() -> bool:
+    """Whether :class:`LoadEstimator` runs its compiled step: numba importable, :func:`_load_step`
+    compiled (the first call compiles it) and ``AEOTTS_KERNEL`` not asking for Python."""
+    return jit.compiled_wanted() and _load_kernel() is not None
