@@ -263,7 +263,10 @@ Ft is within 7e-8 N of the batched one (2e-11 of its range), the speeds within 3
 in the closed loop of that run the recorded forces differ by at most 8e-7 N. Measured
 with timeit on the state of a 3 s standard opt-fuzzy run (2-core AMD EPYC VM, loaded):
 batched 170–175 µs a step, compiled 21–23 µs, most of it the Python of :meth:`step`
-around the call (the kernel itself is 3–4 µs).
+around the call (the kernel itself is 3–4 µs). Onboard, the load estimator and the two
+wheels' friction estimators are compiled the same way, bit for bit (``control/loads.py``,
+``control/friction.py``, "Compiled step"): timeit on one braking period's inputs, 48 µs a
+period in Python, 11 µs compiled (loaded 2-core VM).
 """
 
 from __future__ import annotations

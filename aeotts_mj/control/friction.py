@@ -581,6 +581,18 @@ table (above ``tire.PEAK_TABLE_V_MAX``: the caller maximises the curve directly,
 ``tire.peak`` does); a non-finite or negative input, nothing done (the caller runs the Python
 code, which raises the error)."""
 
+_C_NAMES = ("R", "J", "T", "omega_std", "Q", "P0", "phi", "min_speed", "lock_speed", "load_rel_std",
+            "torque_rel_std", "speed_std", "model_rel_std", "excitation_std", "prior_kind",
+            "prior_value_or_film_factor", "hydroplaning_speed", "hydroplaning_exponent", "scale_min", "scale_max",
+            "iekf_iterations", "two", "v_eps", "sigma0", "kappa", "sigma2", "mu_s", "mu_c", "v_s", "psi")
+"""Order of the compiled step's constant vector (``FrictionEstimator._c``): the wheel (R [m],
+J [kg·m²]), the period T [s], σ_ω [rad/s], Q, P0, φ of (3)–(4), the
+:class:`FrictionEstimatorParams` it reads, the prior (:data:`PRIOR_CONSTANT` and its value,
+or :data:`PRIOR_WET` and the film's ``tire.film_factor``, ``tire.hydroplaning_speed`` [m/s]
+and ``tire.HYDROPLANING_EXPONENT``), the scale's bounds, :data:`IEKF_ITERATIONS`, the
+exponent 2 of the squares (given at run time, :func:`_friction_step`) and the tyre's
+constants of :func:`steady_mu_sensitivity`."""
+
 _STATE_NAMES = ("x", "P", "K", "y", "omega_prev", "s0_prev", "started", "has_omega_prev", "has_s0_prev")
 """The compiled step's state vector: the :class:`ScalarEKF`'s x, P, K, y, the last wheel-speed
 reading and the last prior, with flags for 'the filter exists' and 'there is a last reading / prior'."""
@@ -596,7 +608,8 @@ def _clip(x, lo, hi):  # pragma: no cover (runs compiled)
     return hi if hi < x else x
 
 
-def _friction_step(torque, omega, v, load, has_load_std, load_std, s_given, c, st, k, table, out):  # pragma: no cover
+def _friction_step(torque, omega, v, load, has_load_std, load_std, s_given, c, st, k, table,
+                   out):  # pragma: no cover (runs compiled)
     """One :meth:`FrictionEstimator.step` (``_step_python``) in one compiled call, the same
     operations in the same order (``tests/test_friction.py`` compares them bit for bit).
 
@@ -700,7 +713,7 @@ def _friction_kernel(k: np.ndarray, table: np.ndarray):
     """:func:`_friction_step` compiled (``core.compiled.compile_kernel``; the first call
     compiles it on a problem of the curve ``k``, ``table``), or None."""
     if _KERNEL[0] is None:
-        c = np.ones(30)
+        c = np.ones(len(_C_NAMES))
         c[14], c[20], c[21] = PRIOR_CONSTANT, IEKF_ITERATIONS, 2.0
         _KERNEL[0] = jit.compile_kernel(
             "friction estimator", _friction_step,

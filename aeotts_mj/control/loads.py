@@ -357,10 +357,10 @@ class LoadEstimator:
         if self.compiled and len(var_inputs) == 3:
             va1, va2, vft = var_inputs
             out = self._out
+            df, dr = deflection_front, deflection_rear
             if _KERNEL[0](float(a1), float(a2), float(Ft), float(va1), float(va2), float(vft),
-                          deflection_front is not None, 0.0 if deflection_front is None else float(deflection_front),
-                          deflection_rear is not None, 0.0 if deflection_rear is None else float(deflection_rear),
-                          self._c, self._state, out) == 0:
+                          df is not None, 0.0 if df is None else float(df),
+                          dr is not None, 0.0 if dr is None else float(dr), self._c, self._state, out) == 0:
                 f, r, c, m, vf, vr, vc = out.tolist()
                 return LoadEstimate(front=f, rear=r, clamp=c, main=m, front_var=vf, rear_var=vr, clamp_var=vc)
         # the Python code: the reference (and a bad input's error)
@@ -447,8 +447,8 @@ def _load_step(a1, a2, Ft, va1, va2, vft, has_df, df, has_dr, dr, c, st, out):  
 
 _C_NAMES = ("m1", "m2", "m3", "m4", "h", "h2", "h_n", "R2", "l1", "lr", "l2", "l3", "l4", "l5", "k1", "k2", "g",
             "dfront_da1", "dfront_da2", "dfront_dFt", "drear_da1", "drear_da2", "drear_dFt", "dclamp_da1",
-            "dclamp_da2", "dclamp_dFt", "model_std_front", "model_std_rear", "model_std_clamp", "var_deflection_front",
-            "var_deflection_rear", "wn", "zeta", "h_pitch", "F0", "dynamic", "pitch_substeps")
+            "dclamp_da2", "dclamp_dFt", "model_std_front", "model_std_rear", "model_std_clamp",
+            "var_deflection_front", "var_deflection_rear", "wn", "zeta", "h_pitch", "F0", "dynamic", "pitch_substeps")
 """Order of the compiled step's constant vector (``LoadEstimator._c``): the :class:`LoadGeometry`,
 the rows of :func:`load_gradients`, the model's standard deviations [N], the deflection's
 load variances [N²], the pitch mode (ω_n [rad/s], ζ, the substep [s], the static clamp load

@@ -1,13 +1,13 @@
 """Compiled (numba) twins of hot pure-Python code, with the pure-Python path as reference and fallback.
 
 A few per-step functions of the control layer (the UKF step, the controller's inverse
-tyre model) have a numba-compiled form. :func:`compile_kernel` builds one on first use
-(``@njit(cache=True)``: a later process loads the machine code from numba's cache
-instead of compiling again) and returns None, after one line on standard error, when
-numba is not installed or the compilation fails; the caller then runs its pure-Python
-code, which stays the reference the tests compare the compiled form with. numba is
-imported on first use (:class:`core.lazy.LazyModule`), so importing the package does not
-pay for it.
+tyre model, the onboard load and friction estimators' steps) have a numba-compiled form.
+:func:`compile_kernel` builds one on first use (``@njit(cache=True)``: a later process
+loads the machine code from numba's cache instead of compiling again) and returns None,
+after one line on standard error, when numba is not installed or the compilation fails;
+the caller then runs its pure-Python code, which stays the reference the tests compare
+the compiled form with. numba is imported on first use (:class:`core.lazy.LazyModule`),
+so importing the package does not pay for it.
 
 The environment variable :data:`KERNEL_ENV` (``AEOTTS_KERNEL=python``) selects the
 pure-Python paths everywhere, for comparisons and debugging.
@@ -28,8 +28,9 @@ numba = LazyModule("numba")
 
 KERNEL_ENV = "AEOTTS_KERNEL"
 """Environment variable that selects the implementation of every compiled kernel (the
-plant's force laws, the UKF step, the controller's targets): ``python`` (the pure-Python
-reference) or ``compiled`` (the default, where numba is importable)."""
+plant's force laws, the UKF step, the controller's targets, the load and friction
+estimators' steps): ``python`` (the pure-Python reference) or ``compiled`` (the default,
+where numba is importable)."""
 
 KERNELS = ("python", "compiled")
 """The values :data:`KERNEL_ENV` accepts."""
