@@ -341,3 +341,19 @@ def test_compiled_step_equals_the_python_code(prior, monkeypatch):
         seen["below" if b.scale < b.prior else "above"] += b.scale != b.prior
         seen["off_table"] += v > T.PEAK_TABLE_V_MAX
     assert seen["off_table"] > 5 and all(n > 20 for f, n in seen.items() if f != "off_table"), seen
+
+
+@pytest.mark.skipif(not F.compiled_friction_available(P), reason="numba is not available")
+def test_the_self_check_catches_a_compiled_peak_that_is_not_the_controllers():
+    """The compiled step's peak comes from controllers.py's curve kernels, which numba's cache
+    does not watch: the self-check compares it with ``controllers._peak`` run in Python, bit
+    for bit. It passes on the real kernel and fails on one whose μ* is off by one part in 1e15."""
+    k, table = F._curve_constants(TP)
+    kern = F._KERNEL[0]
+    assert F._peak_self_check(kern, k, table)
+
+    def off(*args):
+        code = kern(*args)
+        args[-1][3] *= 1.0 + 1e-15
+        return code
+    assert not F._peak_self_check(off, k, table)

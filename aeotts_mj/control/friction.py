@@ -108,6 +108,7 @@ MuJoCo-free (control layer: core and laws only).
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from typing import Callable
 
@@ -715,12 +716,29 @@ def _friction_kernel(k: np.ndarray, table: np.ndarray):
     if _KERNEL[0] is None:
         c = np.ones(len(_C_NAMES))
         c[14], c[20], c[21] = PRIOR_CONSTANT, IEKF_ITERATIONS, 2.0
-        _KERNEL[0] = jit.compile_kernel(
+        kern = jit.compile_kernel(
             "friction estimator", _friction_step,
             (1.0e4, 30.0, 10.0, 1.0e5, False, 0.0, 0.0, c, np.zeros(len(_STATE_NAMES)), k, table,
              np.zeros(len(_OUT_NAMES))),
-            jitable=(_clip, _sensitivity, wheel_force, _curve_mu, _peak)) or False
+            jitable=(_clip, _sensitivity, wheel_force, _curve_mu, _peak))
+        if kern is not None and not _peak_self_check(kern, k, table):
+            print("aeotts: the compiled friction estimator disagrees with controllers._peak (a stale numba "
+                  "cache?); running the pure-Python code", file=sys.stderr)
+            kern = None
+        _KERNEL[0] = kern or False
     return _KERNEL[0] or None
+
+
+def _peak_self_check(kern, k: np.ndarray, table: np.ndarray) -> bool:
+    """Whether the compiled step's peak is ``controllers._peak``'s, bit for bit, on a first
+    period (v = 10 m/s, the prior 1): numba's cache checks only this file's timestamp, so a
+    change to the curve kernels of ``controllers.py`` would otherwise run stale machine code."""
+    c = np.ones(len(_C_NAMES))
+    c[14], c[15], c[18], c[19], c[20], c[21] = PRIOR_CONSTANT, 1.0, SCALE_MIN, SCALE_MAX, IEKF_ITERATIONS, 2.0
+    out = np.zeros(len(_OUT_NAMES))
+    code = kern(0.0, 20.0, 10.0, 1.0e5, False, 0.0, 0.0, c, np.zeros(len(_STATE_NAMES)), k, table, out)
+    lam, mu, ok = _peak(10.0, 1.0, k, table)
+    return code == STEP_OK and ok and out[4] == lam and out[3] == mu
 
 
 def compiled_friction_available(params: Params | None = None) -> bool:
