@@ -2,7 +2,7 @@
 
 The whole study runs once per test session, from the command line (``study_run`` in
 tests/conftest.py: 72 short cases, 72 seed-spread cases, 30 cases of the class-C
-attribution, 90 of the brake-lag requirement, 100 of the estimator-requirement grid and 277
+attribution, 90 of the brake-lag requirement, 100 of the estimator-requirement grid and 302
 of the section on the oracle).
 """
 
@@ -371,8 +371,8 @@ def test_oracle_tasks_do_not_run_a_case_twice(paper):
     keys = [(t[1].name, t[2], t[3], t[4]) for t in tasks]
     assert len(set(keys)) == len(keys)
     n_seeds, n_cond = len(study.SPREAD_SEEDS), len(CONDITIONS)
-    n_single = len(study.ORACLE_ATTRIBUTION) + len(study.ONBOARD_SENSORS)    # the opt-fuzzy-only rows (2 + 3)
-    assert n_single == 5
+    n_single = len(study.ORACLE_ATTRIBUTION) + len(study.ONBOARD_SENSORS)    # the opt-fuzzy-only rows (2 + 4)
+    assert n_single == 6
     assert len(tasks) == 4 * n_cond * n_seeds * 2 + n_cond * n_seeds * n_single - 3 * 3 * n_seeds - 3
     oracle = f"{study.HEADLINE}+sensing-oracle"
     assert not [k for k in keys if k[0] == oracle and k[1] in study.PAPER_CONDITIONS
