@@ -387,6 +387,18 @@ def _check(name: str, x: float, nonnegative: bool = False) -> float:
     return x
 
 
+def _checked_inputs(torque, omega, v, load, load_std):
+    """:meth:`FrictionEstimator.step`'s inputs as floats, checked (:func:`_check`): the
+    torque, load and load_std (when given) non-negative, all finite."""
+    torque = _check("torque", torque, nonnegative=True)
+    omega = _check("omega", omega)
+    v = _check("v", v)
+    load = _check("load", load, nonnegative=True)
+    if load_std is not None:
+        load_std = _check("load_std", load_std, nonnegative=True)
+    return torque, omega, v, load, load_std
+
+
 class FrictionEstimator:
     r"""Surface-scale estimator of one braked tug wheel (module docstring: (1)–(4)).
 
@@ -496,12 +508,7 @@ class FrictionEstimator:
         """:meth:`step` in one call of the compiled :func:`_friction_step`; None where the
         Python code must run instead (a bad input: it raises the error)."""
         if self._prior_kind == PRIOR_GIVEN:      # the caller's prior, taken after the checks as the reference does
-            torque = _check("torque", torque, nonnegative=True)
-            omega = _check("omega", omega)
-            v = _check("v", v)
-            load = _check("load", load, nonnegative=True)
-            if load_std is not None:
-                load_std = _check("load_std", load_std, nonnegative=True)
+            torque, omega, v, load, load_std = _checked_inputs(torque, omega, v, load, load_std)
             s_given = float(self.prior_fn(v))
         else:
             s_given = 0.0
@@ -519,12 +526,7 @@ class FrictionEstimator:
 
     def _step_python(self, torque, omega, v, load, load_std) -> FrictionEstimate:
         """:meth:`step` in Python floats: the reference of the compiled step."""
-        torque = _check("torque", torque, nonnegative=True)
-        omega = _check("omega", omega)
-        v = _check("v", v)
-        load = _check("load", load, nonnegative=True)
-        if load_std is not None:
-            load_std = _check("load_std", load_std, nonnegative=True)
+        torque, omega, v, load, load_std = _checked_inputs(torque, omega, v, load, load_std)
         fp, tire = self.fp, self.tire
         s0 = self._prior(v)
         if self.ekf is None:
