@@ -22,7 +22,7 @@ from aeotts_mj.loop.simulation import STAGES
 
 TOP = {"cpu_count", "timestep_s", "control_substeps", "bare_step_us", "closed_loop", "components", "analytic",
        "targets", "kernel", "compile_s", "native_callback", "sensing_model", "compile_control_s",
-       "compiled_estimator", "compiled_controller", "closed_loop_onboard"}
+       "compiled_estimator", "compiled_controller", "compiled_onboard_estimators", "closed_loop_onboard"}
 TARGETS = {"opt_fuzzy_realtime_factor_at_least_20", "opt_fuzzy_ratio_to_bare_step_at_most_5"}
 LOOP = {"wall_time_s", "sim_time_s", "realtime_factor", "per_physics_step_us", "stage_per_physics_step_us",
         "ratio_to_bare_step"}
@@ -69,11 +69,14 @@ def test_figures_are_positive_finite(bench_run):
     out, _ = bench_run
     _positive_finite({k: v for k, v in out.items() if k not in ("targets", "kernel", "compile_s", "native_callback",
                                                                    "sensing_model", "compiled_estimator",
-                                                                   "compiled_controller", "compile_control_s")})
+                                                                   "compiled_controller", "compile_control_s",
+                                                                   "compiled_onboard_estimators")})
     assert out["sensing_model"] == "oracle" and out["compile_control_s"] >= 0.0
     assert set(out["closed_loop_onboard"]) == {"opt-fuzzy"} and set(out["closed_loop_onboard"]["opt-fuzzy"]) == LOOP
     # the C callback runs only with the compiled kernel
     assert isinstance(out["native_callback"], bool) and (out["kernel"] == "compiled" or not out["native_callback"])
+    # one switch (AEOTTS_KERNEL, numba's presence) selects every compiled path alike
+    assert out["compiled_onboard_estimators"] is (out["kernel"] == "compiled")
     assert all(isinstance(out["targets"][k], bool) for k in TARGETS)
     # compile_s: the first use's cost, positive when the compiled kernel ran, 0 otherwise
     assert (out["compile_s"] > 0.0) if out["kernel"] == "compiled" else (out["compile_s"] == 0.0)

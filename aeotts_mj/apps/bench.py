@@ -9,8 +9,9 @@ meaningful on a noisy machine:
   load of the cached machine code, the self-check; 0 for ``python``), measured before
   and kept out of every loop figure; ``native_callback``: whether MuJoCo called the
   compiled force laws as a C function (``plant.Plant.native``) in the closed loops;
-  ``compile_control_s``: the same first use of the estimator's and the controllers'
-  compiled kernels (``compiled_estimator``, ``compiled_controller``: whether they run);
+  ``compile_control_s``: the same first use of the estimator's, the controllers' and the
+  onboard load and friction estimators' compiled kernels (``compiled_estimator``,
+  ``compiled_controller``, ``compiled_onboard_estimators``: whether they run);
 * ``bare_step_us``: ``mj_step`` of the compiled model with no Python in the loop
   (``mujoco.mj_step(m, d, nstep=N)``, callbacks removed): the limit.
 * per controller, the standard case end to end (the fastest of :data:`LOOP_REPEAT` identical
@@ -45,6 +46,8 @@ from aeotts_mj.laws import terrain
 from aeotts_mj.apps.crosscheck import crosscheck
 from aeotts_mj.control.controllers import compiled_targets_available
 from aeotts_mj.control.estimator import compiled_filter_available
+from aeotts_mj.control.friction import compiled_friction_available
+from aeotts_mj.control.loads import compiled_loads_available
 from aeotts_mj.core.params import Params, apply_overrides
 from aeotts_mj.core.presets import preset
 from aeotts_mj.loop.simulation import ControlInput, Simulation
@@ -213,8 +216,10 @@ def run(params: Params | None = None, include_reproduce: bool = True, log=None) 
     # the estimator's and the controllers' compiled kernels: their first use in this process
     t0 = time.perf_counter()
     compiled_ukf, compiled_ctl = compiled_filter_available(), compiled_targets_available(params)
+    compiled_onb = compiled_loads_available() and compiled_friction_available(params)
     out["compile_control_s"] = time.perf_counter() - t0
     out["compiled_estimator"], out["compiled_controller"] = bool(compiled_ukf), bool(compiled_ctl)
+    out["compiled_onboard_estimators"] = bool(compiled_onb)
     log("bench: bare mj_step")
     out["bare_step_us"] = 1e6 * bare_step(params)
     out["closed_loop"] = {}
