@@ -25,6 +25,7 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 
 from aeotts_mj.apps.crosscheck import crosscheck
+from aeotts_mj.apps.study import CONVERGENCE_TARGET_S, convergence_counts
 from aeotts_mj.core.params import apply_overrides
 from aeotts_mj.core.presets import preset
 
@@ -32,8 +33,6 @@ CONDITIONS = ("patch-wet", "dry-to-wet")
 """The conditions whose friction changes during the stop."""
 SEEDS = (1, 2, 3, 4, 5)
 """Issue 18's seeds."""
-TARGET_S = 0.3
-"""Issue 18: within 10 % of the plant's peak μ within this time after a change [s]."""
 ENGINES = ("mujoco", "analytic")
 
 
@@ -50,17 +49,14 @@ def one(args: tuple[str, int, float]) -> dict:
 
 
 def summarise(rows: list[dict]) -> list[dict]:
-    """Per (share, condition, engine): changes, changes within :data:`TARGET_S`, slowest."""
+    """Per (share, condition, engine): the study's :func:`~aeotts_mj.apps.study.convergence_counts`
+    (changes, within :data:`~aeotts_mj.apps.study.CONVERGENCE_TARGET_S`, never, slowest)."""
     out = []
     for share in sorted({r["share"] for r in rows}):
         for c in CONDITIONS:
             for e in ENGINES:
                 t = [x for r in rows if r["share"] == share and r["condition"] == c for x in r["times"][e]]
-                met = [x for x in t if x is not None and x <= TARGET_S]
-                finite = [x for x in t if x is not None]
-                out.append({"probe_share": share, "condition": c, "engine": e, "changes": len(t),
-                            "within_target": len(met), "never": len(t) - len(finite),
-                            "slowest_s": max(finite) if finite else None})
+                out.append({"probe_share": share, "condition": c, "engine": e, **convergence_counts(t)})
     return out
 
 
@@ -78,9 +74,9 @@ def main(argv: list[str] | None = None) -> int:
         rows = list(pool.map(one, tasks))
     summary = summarise(rows)
     if a.json:
-        print(json.dumps({"target_s": TARGET_S, "summary": summary, "cases": rows}, indent=2))
+        print(json.dumps({"target_s": CONVERGENCE_TARGET_S, "summary": summary, "cases": rows}, indent=2))
         return 0
-    print(f"| probe share | condition | engine | changes within {TARGET_S:g} s | never | slowest [s] |")
+    print(f"| probe share | condition | engine | changes within {CONVERGENCE_TARGET_S:g} s | never | slowest [s] |")
     print("|---|---|---|---|---|---|")
     for r in summary:
         slow = "-" if r["slowest_s"] is None else f"{r['slowest_s']:.2f}"

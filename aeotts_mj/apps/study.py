@@ -75,7 +75,7 @@ __all__ = [
     "summarise", "RANKING_METRICS", "ranking", "user_seed_spread", "seed_spread",
     "class_c_attribution", "brake_lag_requirement", "estimator_requirement", "ORACLE_CONDITIONS",
     "ORACLE_CONTROLLERS", "SENSING_ROWS", "SENSING_MODELS", "ORACLE_ATTRIBUTION", "ONBOARD_SENSORS",
-    "ATTRIBUTION_CONTROLLER", "PROBE_ROWS", "CONVERGENCE_TARGET_S",
+    "ATTRIBUTION_CONTROLLER", "PROBE_ROWS", "CONVERGENCE_TARGET_S", "convergence_counts",
     "ONBOARD_PEAK_RATIO_TARGET", "UNBRAKED_SHARE_TARGET", "ORACLE_METRICS", "oracle_variants", "oracle_reused",
     "oracle_controllers", "oracle_tasks", "oracle_cases", "oracle_dependence", "write_outputs",
     "report_markdown",
@@ -1284,13 +1284,25 @@ def _oracle_cell(ms: Sequence[dict]) -> dict[str, Any]:
             "est_within_target": bool(worst <= PAPER_EST_ERROR_PCT)}
 
 
-def _convergence(ms: Sequence[dict]) -> dict[str, Any]:
-    """The friction changes of the cases ``ms`` (``mu_convergence_time_s``) and how many the
-    estimate tracked within :data:`CONVERGENCE_TARGET_S`, never (None), and the slowest [s]."""
-    times = [c.get("time_s") for m in ms for c in (m.get("mu_convergence_time_s") or [])]
+def convergence_counts(times: Sequence[float | None]) -> dict[str, Any]:
+    """Friction changes and how the estimate followed them: ``changes`` (every time),
+    ``within_target`` (at most :data:`CONVERGENCE_TARGET_S`), ``never`` (None: not within
+    10 % before the stop) and ``slowest_s``, the largest time that is not None [s] (None if
+    there is none).
+
+    Parameters
+    ----------
+    times : sequence of float or None
+        ``mu_convergence_time_s``'s ``time_s`` of each change [s].
+    """
     finite = [float(t) for t in times if t is not None]
     return {"changes": len(times), "within_target": sum(t <= CONVERGENCE_TARGET_S for t in finite),
-            "never": len(times) - len(finite), "slowest_s": max(finite) if finite else math.nan}
+            "never": len(times) - len(finite), "slowest_s": max(finite) if finite else None}
+
+
+def _convergence(ms: Sequence[dict]) -> dict[str, Any]:
+    """:func:`convergence_counts` of every friction change of the cases ``ms``."""
+    return convergence_counts([c.get("time_s") for m in ms for c in (m.get("mu_convergence_time_s") or [])])
 
 
 def oracle_dependence(cases: dict[tuple[str, str, str, int], dict], reused: str | None) -> dict[str, Any]:

@@ -841,8 +841,8 @@ class FollowUpController(Controller):
         outputs (F1, F2, λ1*, saturated1, λ2*, saturated2), unchanged if F2 is already larger.
         """
         tp = self.tp
-        N2_low = min(self._n2_hist) if self._n2_hist else F_N2
-        _, F2_max, _, _ = adhesion_limits(v, F_N1, min(F_N2, N2_low), s1, s2, tp, self.margin)
+        N2_low = min(self._n2_hist, default=F_N2)     # the history holds this period's F_N2 too
+        _, F2_max, _, _ = adhesion_limits(v, F_N1, N2_low, s1, s2, tp, self.margin)
         F2p = min(self.probe_share * F_tol, F2_max)
         if not F2p > F2:
             return F1, F2, lam1, sat1, lam2, sat2
